@@ -1,0 +1,289 @@
+//! Size-aware neighbour search: a grid per size level and a Verlet half list with a skin.
+//!
+//! Classes are grouped into levels, one per doubling of the diameter; level `l` is binned
+//! in a grid of cell size `2 R_max(l) + skin`. A particle scans its own level and every larger
+//! one, at most 3 cells per axis each, so a small particle never scans the hundreds of small
+//! cells that a single grid sized for `d_max` would make it visit. A pair is found once: by
+//! the particle of the smaller level, or within a level by the lower index.
+//!
+//! The list is rebuilt when some particle has moved more than half the skin since the last
+//! build, so any pair not in the list is still apart.
+
+use crate::classes::ClassMap;
+use crate::error::{Buffer, Error};
+use crate::model::{Model, MAX_LEVELS};
+use crate::pair::{norm2, separation};
+use crate::units::Length;
+
+/// Caller-provided storage of the neighbour search.
+#[derive(Debug)]
+pub struct NeighborBuffers<'a> {
+    /// Cell offsets, at least [`Model::grid_cells_needed`] long.
+    pub cell_start: &'a mut [u32],
+    /// Particle indices sorted by cell; one per particle.
+    pub cell_items: &'a mut [u32],
+    /// Cell of each particle; one per particle.
+    pub cell_of: &'a mut [u32],
+    /// Start of each particle's neighbours in `list`; particles + 1.
+    pub list_start: &'a mut [u32],
+    /// Neighbour indices (half list).
+    pub list: &'a mut [u32],
+    /// Positions at the last build; one per particle.
+    pub reference: &'a mut [[Length; 3]],
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+struct LevelGrid {
+    n: [i64; 3],
+    offset: usize,
+}
+
+/// What a [`NeighborList`] knows besides its buffers: whether the list is valid and how the
+/// grid was laid out. Plain data, so an owner of the buffers can keep it between steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ListState {
+    grids: [LevelGrid; MAX_LEVELS],
+    z_lo: i64,
+    valid: bool,
+    builds: u64,
+}
+
+impl ListState {
+    /// How many times the list has been built.
+    pub fn builds(&self) -> u64 {
+        self.builds
+    }
+    /// Whether the list is valid for the current positions.
+    pub fn valid(&self) -> bool {
+        self.valid
+    }
+}
+
+/// The Verlet list and the grid it was built from.
+#[derive(Debug)]
+pub struct NeighborList<'a> {
+    bufs: NeighborBuffers<'a>,
+    st: ListState,
+}
+
+impl<'a> NeighborList<'a> {
+    /// Wraps buffers; the first [`NeighborList::ensure`] builds the list.
+    pub fn new(bufs: NeighborBuffers<'a>) -> Self {
+        NeighborList { bufs, st: ListState::default() }
+    }
+
+    /// Wraps buffers that already hold the list described by `st` (from [`NeighborList::state`]).
+    pub fn resume(bufs: NeighborBuffers<'a>, st: ListState) -> Self {
+        NeighborList { bufs, st }
+    }
+
+    /// The list's state, to keep between borrows of the buffers.
+    pub fn state(&self) -> ListState {
+        self.st
+    }
+
+    /// How many times the list has been built.
+    pub fn builds(&self) -> u64 {
+        self.st.builds
+    }
+
+    /// Number of entries of the current list.
+    pub fn len(&self, particles: usize) -> usize {
+        self.bufs.list_start.get(particles).map_or(0, |&e| e as usize)
+    }
+
+    /// Whether the list is empty.
+    pub fn is_empty(&self, particles: usize) -> bool {
+        self.len(particles) == 0
+    }
+
+    /// Forces a rebuild at the next [`NeighborList::ensure`].
+    pub fn invalidate(&mut self) {
+        self.st.valid = false;
+    }
+
+    /// The neighbours of particle `i` (all with a larger level, or the same level and a
+    /// larger index).
+    #[inline(always)]
+    pub fn neighbors(&self, i: usize) -> &[u32] {
+        let s = self.bufs.list_start[i] as usize;
+        let e = self.bufs.list_start[i + 1] as usize;
+        &self.bufs.list[s..e]
+    }
+
+    /// Rebuilds the list if it is invalid. Returns whether it rebuilt.
+    pub fn ensure<C: ClassMap>(
+        &mut self,
+        model: &Model,
+        classes: &C,
+        positions: &[[Length; 3]],
+    ) -> Result<bool, Error> {
+        if self.st.valid {
+            return Ok(false);
+        }
+        self.build(model, classes, positions)?;
+        Ok(true)
+    }
+
+    /// Marks the list invalid if a particle at `x` (index `i`) has moved more than half the
+    /// skin since the build.
+    #[inline(always)]
+    pub fn track(&mut self, model: &Model, i: usize, x: &[Length; 3]) {
+        let d = separation(&self.bufs.reference[i], x, model.box_len);
+        if norm2(&d) > model.half_skin2 {
+            self.st.valid = false;
+        }
+    }
+
+    fn check_len(buffer: Buffer, needed: usize, provided: usize) -> Result<(), Error> {
+        if provided < needed {
+            Err(Error::BufferTooSmall { buffer, needed, provided })
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Bins every particle and builds the half list.
+    pub fn build<C: ClassMap>(
+        &mut self,
+        model: &Model,
+        classes: &C,
+        positions: &[[Length; 3]],
+    ) -> Result<(), Error> {
+        let n = positions.len();
+        let b = &mut self.bufs;
+        for (len, need) in [
+            (b.cell_items.len(), n),
+            (b.cell_of.len(), n),
+            (b.reference.len(), n),
+            (b.list_start.len(), n + 1),
+        ] {
+            Self::check_len(Buffer::Particles, need, len)?;
+        }
+        if classes.covers().is_some_and(|c| c < n) {
+            return Err(Error::BufferTooSmall { buffer: Buffer::Particles, needed: n, provided: classes.covers().unwrap_or(0) });
+        }
+        let (mut z_lo, mut z_hi) = (i64::MAX, i64::MIN);
+        for x in positions {
+            z_lo = z_lo.min(x[2].to_bits());
+            z_hi = z_hi.max(x[2].to_bits());
+        }
+        if n == 0 {
+            z_lo = 0;
+            z_hi = 0;
+        }
+        self.st.z_lo = z_lo;
+        let mut total = 0usize;
+        for l in 0..model.n_levels {
+            let h = model.level_cell[l];
+            let g = LevelGrid {
+                n: [
+                    (model.box_len[0] / h).max(1),
+                    (model.box_len[1] / h).max(1),
+                    (z_hi - z_lo) / h + 1,
+                ],
+                offset: total,
+            };
+            total += (g.n[0] * g.n[1] * g.n[2]) as usize;
+            self.st.grids[l] = g;
+        }
+        Self::check_len(Buffer::GridCells, total + 1, b.cell_start.len())?;
+
+        // Counting sort of particles by cell, stable in index order.
+        let starts = &mut b.cell_start[..=total];
+        starts.fill(0);
+        for (i, x) in positions.iter().enumerate() {
+            let c = classes.class_of(i);
+            let l = model.level_of[c] as usize;
+            let g = &self.st.grids[l];
+            let h = model.level_cell[l];
+            let ix = cell_coord(x[0].to_bits(), model.box_len[0], g.n[0]);
+            let iy = cell_coord(x[1].to_bits(), model.box_len[1], g.n[1]);
+            let iz = (x[2].to_bits() - z_lo) / h;
+            let cell = g.offset + ((iz * g.n[1] + iy) * g.n[0] + ix) as usize;
+            b.cell_of[i] = cell as u32;
+            starts[cell + 1] += 1;
+        }
+        for k in 1..=total {
+            starts[k] += starts[k - 1];
+        }
+        for i in 0..n {
+            let cell = b.cell_of[i] as usize;
+            b.cell_items[starts[cell] as usize] = i as u32;
+            starts[cell] += 1;
+        }
+        for k in (1..=total).rev() {
+            starts[k] = starts[k - 1];
+        }
+        starts[0] = 0;
+
+        // Half list.
+        let mut count = 0usize;
+        let cap = b.list.len();
+        for i in 0..n {
+            b.list_start[i] = count.min(u32::MAX as usize) as u32;
+            let ci = classes.class_of(i);
+            let li = model.level_of[ci] as usize;
+            let xi = &positions[i];
+            for l in li..model.n_levels {
+                let g = self.st.grids[l];
+                let cut = model.radius[ci] + model.level_rmax[l] + model.skin;
+                let h = model.level_cell[l];
+                let rx = axis_range(xi[0].to_bits(), cut, model.box_len[0], g.n[0]);
+                let ry = axis_range(xi[1].to_bits(), cut, model.box_len[1], g.n[1]);
+                let z = xi[2].to_bits() - z_lo;
+                let z0 = (z - cut).div_euclid(h).max(0);
+                let z1 = (z + cut).div_euclid(h).min(g.n[2] - 1);
+                for iz in z0..=z1 {
+                    for iy in rx_iter(ry, g.n[1]) {
+                        for ix in rx_iter(rx, g.n[0]) {
+                            let cell = g.offset + ((iz * g.n[1] + iy) * g.n[0] + ix) as usize;
+                            let (s, e) = (b.cell_start[cell] as usize, b.cell_start[cell + 1] as usize);
+                            for &j in &b.cell_items[s..e] {
+                                let j = j as usize;
+                                if l == li && j <= i {
+                                    continue;
+                                }
+                                let cj = classes.class_of(j);
+                                let d = separation(xi, &positions[j], model.box_len);
+                                if norm2(&d) < model.cutoff2[ci][cj] {
+                                    if count < cap {
+                                        b.list[count] = j as u32;
+                                    }
+                                    count += 1;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Self::check_len(Buffer::NeighborList, count, cap)?;
+        b.list_start[n] = count as u32;
+        b.reference[..n].copy_from_slice(positions);
+        self.st.valid = true;
+        self.st.builds += 1;
+        Ok(())
+    }
+}
+
+/// Cell coordinate of `x ∈ [0, l)` on an axis of `n` cells: `floor(x n / l)`, exact.
+#[inline(always)]
+fn cell_coord(x: i64, l: i64, n: i64) -> i64 {
+    ((x as i128 * n as i128) / l as i128).clamp(0, n as i128 - 1) as i64
+}
+
+/// Cells `[lo, hi]` (unwrapped) covering `[x - cut, x + cut]` on a periodic axis.
+#[inline(always)]
+fn axis_range(x: i64, cut: i64, l: i64, n: i64) -> (i64, i64) {
+    let lo = ((x - cut) as i128 * n as i128).div_euclid(l as i128) as i64;
+    let hi = ((x + cut) as i128 * n as i128).div_euclid(l as i128) as i64;
+    (lo, hi)
+}
+
+/// Iterates the wrapped cells of a range, each distinct cell once.
+#[inline(always)]
+fn rx_iter((lo, hi): (i64, i64), n: i64) -> impl Iterator<Item = i64> {
+    let (lo, hi) = if hi - lo + 1 >= n { (0, n - 1) } else { (lo, hi) };
+    (lo..=hi).map(move |k| k.rem_euclid(n))
+}

@@ -1,0 +1,44 @@
+//! Geometry of a pair: minimum-image separation and squared distance. The force loop, the
+//! neighbour search and the contact census all use these two functions, so they agree on
+//! what "in contact" means to the last bit.
+
+use crate::units::Length;
+
+/// `x_j - x_i` (raw Q32.32) with the minimum-image convention in x and y. Positions must lie
+/// in `[0, L)` along the periodic axes.
+#[inline(always)]
+pub fn separation(xi: &[Length; 3], xj: &[Length; 3], box_len: [i64; 2]) -> [i64; 3] {
+    let mut d = [
+        xj[0].to_bits() - xi[0].to_bits(),
+        xj[1].to_bits() - xi[1].to_bits(),
+        xj[2].to_bits() - xi[2].to_bits(),
+    ];
+    for axis in 0..2 {
+        let l = box_len[axis];
+        if 2 * d[axis] >= l {
+            d[axis] -= l;
+        } else if 2 * d[axis] < -l {
+            d[axis] += l;
+        }
+    }
+    d
+}
+
+/// Squared length of a raw Q32.32 vector, raw Q.64.
+#[inline(always)]
+pub fn norm2(d: &[i64; 3]) -> u128 {
+    let sq = |x: i64| (x as i128 * x as i128) as u128;
+    sq(d[0]) + sq(d[1]) + sq(d[2])
+}
+
+/// Wraps a raw coordinate into `[0, l)`.
+#[inline(always)]
+pub fn wrap(x: i64, l: i64) -> i64 {
+    if x >= l {
+        x - l
+    } else if x < 0 {
+        x + l
+    } else {
+        x
+    }
+}

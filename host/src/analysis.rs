@@ -1,0 +1,196 @@
+//! Structure of a packing, as pure functions of the configuration and its contact list:
+//! packing fraction (whole cell and a bulk window with exact cap volumes), coordination,
+//! rattlers removed iteratively, floating particles, P_c(c) and P_dc(d_r, c).
+
+use std::f64::consts::PI;
+
+/// A contact for the analysis: particle `i` with particle `j`, or with a wall (`j = None`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Link {
+    /// First particle.
+    pub i: usize,
+    /// Second particle, `None` for a wall.
+    pub j: Option<usize>,
+}
+
+/// Fewest contacts of a mechanically stable frictionless sphere in 3D (d + 1).
+pub const STABLE_CONTACTS: usize = 4;
+
+/// Contact number of every particle (a wall contact counts for the particle).
+pub fn contact_numbers(n: usize, links: &[Link]) -> Vec<usize> {
+    let mut c = vec![0; n];
+    for l in links {
+        c[l.i] += 1;
+        if let Some(j) = l.j {
+            c[j] += 1;
+        }
+    }
+    c
+}
+
+/// Removes rattlers (fewer than [`STABLE_CONTACTS`] contacts) together with their contacts,
+/// repeatedly, until every remaining particle has at least 4. Returns the mask of removed
+/// particles and the contact numbers of the rest.
+pub fn remove_rattlers(n: usize, links: &[Link]) -> (Vec<bool>, Vec<usize>) {
+    let mut c = contact_numbers(n, links);
+    let mut removed = vec![false; n];
+    let mut adj: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for l in links {
+        if let Some(j) = l.j {
+            adj[l.i].push(j);
+            adj[j].push(l.i);
+        }
+    }
+    let mut stack: Vec<usize> = (0..n).filter(|&i| c[i] < STABLE_CONTACTS).collect();
+    while let Some(i) = stack.pop() {
+        if removed[i] {
+            continue;
+        }
+        removed[i] = true;
+        for &j in &adj[i] {
+            if !removed[j] {
+                c[j] -= 1;
+                if c[j] < STABLE_CONTACTS {
+                    stack.push(j);
+                }
+            }
+        }
+    }
+    (removed, c)
+}
+
+/// Volume of a sphere of radius `r` centred at height `zc` between the planes `lo < hi`.
+pub fn slab_volume(zc: f64, r: f64, lo: f64, hi: f64) -> f64 {
+    let u1 = (lo - zc).max(-r);
+    let u2 = (hi - zc).min(r);
+    if u2 <= u1 {
+        return 0.0;
+    }
+    PI * (r * r * (u2 - u1) - (u2 * u2 * u2 - u1 * u1 * u1) / 3.0)
+}
+
+/// What the analysis reports for one packing.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Structure {
+    /// Particle volume over cell volume (bottom to top wall).
+    pub phi: f64,
+    /// Same in the bulk window `[lo, hi]`, spheres cut by it counted by their caps.
+    pub phi_bulk: f64,
+    /// Mean contact number over all particles.
+    pub z: f64,
+    /// Mean contact number over the mechanically stable particles.
+    pub z_mech: f64,
+    /// Mean contact number of particles centred in the bulk window.
+    pub z_bulk: f64,
+    /// Fraction of particles removed as rattlers.
+    pub rattler_fraction: f64,
+    /// Fraction with no contact at all.
+    pub floating_fraction: f64,
+    /// `counts[c]`: particles with exactly `c` contacts.
+    pub pc_counts: Vec<usize>,
+    /// `[class][c]`: particles of a class with exactly `c` contacts.
+    pub pdc_counts: Vec<Vec<usize>>,
+    /// Bulk window used.
+    pub bulk_window: (f64, f64),
+}
+
+impl Structure {
+    /// Fraction of all particles with exactly `c` contacts.
+    pub fn pc(&self, c: usize) -> f64 {
+        let n: usize = self.pc_counts.iter().sum();
+        self.pc_counts.get(c).map_or(0.0, |&k| k as f64 / n.max(1) as f64)
+    }
+}
+
+/// Geometry the analysis needs: per-particle height, diameter and class, and the cell.
+#[derive(Debug, Clone, Copy)]
+pub struct Cell<'a> {
+    /// Height of each particle centre.
+    pub z: &'a [f64],
+    /// Diameter of each particle.
+    pub diameter: &'a [f64],
+    /// Class of each particle.
+    pub class: &'a [usize],
+    /// Number of classes.
+    pub classes: usize,
+    /// Cross-section `L_x L_y`.
+    pub area: f64,
+    /// Top wall height (bottom wall at 0).
+    pub height: f64,
+}
+
+/// Analyses a packing; the bulk window leaves out `margin` next to each wall.
+pub fn analyse(cell: &Cell<'_>, links: &[Link], margin: f64) -> Structure {
+    let n = cell.z.len();
+    let vol = |d: f64| PI / 6.0 * d * d * d;
+    let total: f64 = cell.diameter.iter().map(|&d| vol(d)).sum();
+    let (lo, hi) = (margin, cell.height - margin);
+    let bulk: f64 = if hi > lo {
+        cell.z.iter().zip(cell.diameter).map(|(&z, &d)| slab_volume(z, d / 2.0, lo, hi)).sum::<f64>()
+            / (cell.area * (hi - lo))
+    } else {
+        f64::NAN
+    };
+    let c = contact_numbers(n, links);
+    let (removed, c_stable) = remove_rattlers(n, links);
+    let kept = removed.iter().filter(|r| !**r).count();
+    let z_mech = if kept > 0 {
+        (0..n).filter(|&i| !removed[i]).map(|i| c_stable[i]).sum::<usize>() as f64 / kept as f64
+    } else {
+        0.0
+    };
+    let inside: Vec<usize> = (0..n).filter(|&i| cell.z[i] >= lo && cell.z[i] <= hi).collect();
+    let z_bulk = inside.iter().map(|&i| c[i]).sum::<usize>() as f64 / inside.len().max(1) as f64;
+    let cmax = c.iter().copied().max().unwrap_or(0).max(12);
+    let mut pc_counts = vec![0; cmax + 1];
+    let mut pdc_counts = vec![vec![0; cmax + 1]; cell.classes];
+    for i in 0..n {
+        pc_counts[c[i]] += 1;
+        pdc_counts[cell.class[i]][c[i]] += 1;
+    }
+    let nf = n.max(1) as f64;
+    Structure {
+        phi: total / (cell.area * cell.height),
+        phi_bulk: bulk,
+        z: c.iter().sum::<usize>() as f64 / nf,
+        z_mech,
+        z_bulk,
+        rattler_fraction: (n - kept) as f64 / nf,
+        floating_fraction: c.iter().filter(|&&k| k == 0).count() as f64 / nf,
+        pc_counts,
+        pdc_counts,
+        bulk_window: (lo, hi),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slab_volume_of_whole_and_half_sphere() {
+        let v = 4.0 / 3.0 * PI;
+        assert!((slab_volume(0.0, 1.0, -5.0, 5.0) - v).abs() < 1e-12);
+        assert!((slab_volume(0.0, 1.0, 0.0, 5.0) - v / 2.0).abs() < 1e-12);
+        assert_eq!(slab_volume(0.0, 1.0, 2.0, 5.0), 0.0);
+    }
+
+    #[test]
+    fn rattler_cascade_needs_iteration() {
+        // Particle 0 has 4 contacts, but one of them is particle 1, which has 3 (a rattler).
+        // Removing 1 leaves 0 with 3: a single pass would keep 0, iteration removes it.
+        // Particles 2..=4 and the walls hold 0; 5, 6 hold 1.
+        let mut links = vec![Link { i: 0, j: Some(1) }, Link { i: 1, j: Some(5) }, Link { i: 1, j: Some(6) }];
+        links.extend([2, 3, 4].map(|j| Link { i: 0, j: Some(j) }));
+        // hmm: 0 now has 4 contacts (1,2,3,4); make 2..4 stable with four wall-like contacts each
+        for k in [2, 3, 4, 5, 6] {
+            for _ in 0..4 {
+                links.push(Link { i: k, j: None });
+            }
+        }
+        let (removed, _) = remove_rattlers(7, &links);
+        let single_pass: Vec<bool> = contact_numbers(7, &links).iter().map(|&c| c < 4).collect();
+        assert_eq!(single_pass, vec![false, true, false, false, false, false, false]);
+        assert_eq!(removed, vec![true, true, false, false, false, false, false]);
+    }
+}

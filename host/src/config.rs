@@ -1,0 +1,50 @@
+//! The resolved configuration of one packing: every input that determines its bits, written
+//! as TOML next to the results so the packing can be rerun exactly and a resume can check it
+//! is continuing the same job.
+
+use crate::packing::Numerics;
+use crate::protocol::StopCriterion;
+use crate::scene::Physics;
+use std::fmt::Write;
+
+/// Inputs of one packing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunConfig {
+    /// Size ratio.
+    pub alpha: f64,
+    /// Particles.
+    pub particles: usize,
+    /// Placement seed.
+    pub seed: u64,
+    /// Physical parameters.
+    pub physics: Physics,
+    /// Numerical settings.
+    pub numerics: Numerics,
+    /// Stop criterion.
+    pub stop: StopCriterion,
+}
+
+impl RunConfig {
+    /// TOML text; floats in Rust's shortest round-trip form, so reading it back is exact.
+    pub fn to_toml(&self) -> String {
+        let mut s = String::new();
+        let p = &self.physics;
+        let n = &self.numerics;
+        let st = &self.stop;
+        let _ = writeln!(s, "# polypack resolved configuration (rerun: host run --config this-file)");
+        let _ = writeln!(s, "version = \"{}\"", env!("CARGO_PKG_VERSION"));
+        let _ = writeln!(s, "alpha = {:?}\nparticles = {}\nseed = {}", self.alpha, self.particles, self.seed);
+        let _ = writeln!(s, "\n[physics]\nkn = {:?}\ncn = {:?}\ndensity = {:?}\nsigma = {:?}\nd_max = {:?}", p.stiffness, p.damping, p.density, p.stress, p.d_max);
+        let _ = writeln!(
+            s,
+            "\n[numerics]\ndt_factor = {:?}\nskin = {:?}\nwall_mass_ratio = {:?}\ngas_fraction = {:?}\ndamping_ratio_cap = {:?}",
+            n.dt_factor, n.skin, n.wall_mass_ratio, n.gas_fraction, n.damping_ratio_cap
+        );
+        let _ = writeln!(
+            s,
+            "\n[stop]\ncheck_every = {}\nke_tol = {:?}\nphi_tol = {:?}\nnet_tol = {:?}\nwindow = {}\nmax_steps = {}",
+            st.check_every, st.ke_tol, st.phi_tol, st.net_tol, st.window, st.max_steps
+        );
+        s
+    }
+}

@@ -1,0 +1,187 @@
+//! Sets up one packing: size classes, reduced units, box, core model and the initial gas.
+
+use crate::placement;
+use crate::scene::{class_counts, np_min, validate_alpha, InputError, Physics, Reduced};
+use crate::sim::Simulation;
+use polypack_core::{Force, Length, Model, ModelSpec, Ratio, TopWall};
+
+/// Packing fraction the final packing is assumed to reach when sizing a cubic box.
+pub const EXPECTED_FRACTION: f64 = 0.64;
+
+/// Numerical settings (not physics): each is a flag of `host run` / `host sweep`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Numerics {
+    /// Time step as a fraction of the contact time of two smallest particles.
+    pub dt_factor: f64,
+    /// Verlet skin in units of `d_min`.
+    pub skin: f64,
+    /// Top-wall mass as a fraction of the total particle mass.
+    pub wall_mass_ratio: f64,
+    /// Packing fraction of the initial gas.
+    pub gas_fraction: f64,
+    /// Cap on each contact's damping ratio `ζ = c / (2 sqrt(k m_eff))`; 0 = Table 2 literally.
+    pub damping_ratio_cap: f64,
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Numerics { dt_factor: 1.0 / 50.0, skin: 0.15, wall_mass_ratio: 0.1, gas_fraction: placement::GAS_FRACTION, damping_ratio_cap: 0.0 }
+    }
+}
+
+impl Numerics {
+    /// Refuses out-of-range settings, naming the flag.
+    pub fn validate(&self) -> Result<(), InputError> {
+        let checks = [
+            ("--dt-factor", self.dt_factor, 0.0, 1.0),
+            ("--skin", self.skin, 0.0, 2.0),
+            ("--wall-mass-ratio", self.wall_mass_ratio, 0.0, 1e3),
+            ("--gas-fraction", self.gas_fraction, 0.0, 0.4),
+        ];
+        if !(self.damping_ratio_cap.is_finite() && (0.0..=1e6).contains(&self.damping_ratio_cap)) {
+            return Err(InputError(format!(
+                "--damping-ratio-cap = {} is not allowed: must be in [0, 1e6] (0 = no cap)",
+                self.damping_ratio_cap
+            )));
+        }
+        for (name, v, lo, hi) in checks {
+            if !(v.is_finite() && v > lo && v <= hi) {
+                return Err(InputError(format!("{name} = {v} is not allowed: must be in ({lo}, {hi}]")));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Everything about one packing besides its dynamic state.
+#[derive(Debug, Clone)]
+pub struct Packing {
+    /// The simulation.
+    pub sim: Simulation,
+    /// Size ratio.
+    pub alpha: f64,
+    /// Seed of the initial placement.
+    pub seed: u64,
+    /// Reduced units.
+    pub reduced: Reduced,
+    /// Particles per class.
+    pub counts: Vec<usize>,
+    /// Class masses (reduced).
+    pub masses: Vec<f64>,
+    /// Wall mass (reduced).
+    pub wall_mass: f64,
+    /// Box side lengths (reduced).
+    pub box_len: [f64; 2],
+    /// Total particle volume (reduced).
+    pub particle_volume: f64,
+    /// The time step (reduced).
+    pub dt: f64,
+    /// `k_n`, N/m.
+    pub stiffness: f64,
+}
+
+impl Packing {
+    /// `k_n`, N/m.
+    pub fn stiffness(&self) -> f64 {
+        self.stiffness
+    }
+
+    /// Reduced diameter of class `c`.
+    pub fn diameter(&self, c: usize) -> f64 {
+        self.reduced.diameters[c]
+    }
+
+    /// Current packing fraction of the whole cell (bottom wall to top wall).
+    pub fn phi(&self) -> f64 {
+        self.particle_volume / (self.box_len[0] * self.box_len[1] * self.sim.wall.z.to_num::<f64>())
+    }
+
+    /// `σ V` with `V` the current cell volume (reduced energy units).
+    pub fn stress_volume(&self) -> f64 {
+        self.reduced.stress * self.box_len[0] * self.box_len[1] * self.sim.wall.z.to_num::<f64>()
+    }
+}
+
+/// Checks the particle number against Table 1 (`force` overrides).
+pub fn check_particles(alpha: f64, n: usize, force: bool) -> Result<(), InputError> {
+    if n == 0 {
+        return Err(InputError("--particles = 0 is not allowed: must be at least 1".into()));
+    }
+    if let Some(min) = np_min(alpha) {
+        if n < min && !force {
+            return Err(InputError(format!(
+                "--particles = {n} is below N_p^min = {min} for alpha = {alpha} (50 particles in the largest class, paper's Table 1); use --force to run anyway"
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn fixed<T: fixed::traits::Fixed>(name: &str, v: f64) -> Result<T, InputError> {
+    T::checked_from_num(v).ok_or_else(|| InputError(format!("{name} = {v} is out of the fixed-point range")))
+}
+
+/// Builds the packing: classes, box (x-y side chosen so the final packing is about cubic),
+/// the core model and a random gas at `gas_fraction`.
+pub fn setup(physics: &Physics, alpha: f64, n: usize, seed: u64, num: &Numerics) -> Result<Packing, InputError> {
+    validate_alpha(alpha)?;
+    physics.validate()?;
+    num.validate()?;
+    let reduced = Reduced::new(physics, alpha);
+    let counts = class_counts(alpha, n);
+    let d = &reduced.diameters;
+    let masses: Vec<f64> = d.iter().map(|d| d * d * d).collect();
+    let vol: f64 = counts.iter().zip(d).map(|(c, d)| *c as f64 * std::f64::consts::PI / 6.0 * d * d * d).sum();
+    let total_mass: f64 = counts.iter().zip(&masses).map(|(c, m)| *c as f64 * m).sum();
+    let d_max = d.iter().copied().fold(1.0, f64::max);
+    let min_side = 2.0 * (d_max + num.skin) * 1.001;
+    let side = libm::cbrt(vol / EXPECTED_FRACTION).max(min_side);
+    let height = vol / (num.gas_fraction * side * side);
+    let dt = num.dt_factor * reduced.contact_time();
+    let wall_mass = num.wall_mass_ratio * total_mass;
+
+    let radii: Vec<Length> = d.iter().map(|d| fixed("radius", d / 2.0)).collect::<Result<_, _>>()?;
+    let mass_fx: Vec<Ratio> = masses.iter().map(|m| fixed("mass", *m)).collect::<Result<_, _>>()?;
+    let side_fx: Length = fixed("box side", side)?;
+    let spec = ModelSpec {
+        radii: &radii,
+        masses: &mass_fx,
+        box_x: side_fx,
+        box_y: side_fx,
+        damping: fixed("--cn (reduced)", reduced.damping)?,
+        damping_ratio_cap: fixed("--damping-ratio-cap", num.damping_ratio_cap)?,
+        dt: fixed("dt", dt)?,
+        skin: fixed("--skin", num.skin)?,
+        wall_mass: fixed("wall mass", wall_mass)?,
+        wall_load: fixed::<Force>("--sigma (reduced load)", reduced.stress * side * side)?,
+    };
+    let model = Model::new(&spec).map_err(|e| InputError(format!("invalid scene: {e}")))?;
+    let side_fx = side_fx.to_bits();
+    let box_len = [side_fx, side_fx];
+    let side = Length::from_bits(side_fx).to_num::<f64>();
+
+    let mut classes: Vec<u8> = Vec::with_capacity(n);
+    for (c, &k) in counts.iter().enumerate() {
+        classes.extend(std::iter::repeat_n(c as u8, k));
+    }
+    let radius_bits: Vec<i64> = classes.iter().map(|&c| radii[c as usize].to_bits()).collect();
+    let h: Length = fixed("initial height", height)?;
+    let positions = placement::place(&radius_bits, box_len, h.to_bits(), seed).map_err(InputError)?;
+    if counts.len() == 1 {
+        classes.clear();
+    }
+    let wall = TopWall { z: h, vz: polypack_core::Speed::ZERO };
+    Ok(Packing {
+        sim: Simulation::new(model, classes, positions, wall),
+        alpha,
+        seed,
+        reduced,
+        counts,
+        masses,
+        wall_mass,
+        box_len: [side, side],
+        particle_volume: vol,
+        dt,
+        stiffness: physics.stiffness,
+    })
+}

@@ -1,0 +1,279 @@
+//! Compaction under constant stress until the packing is at rest and its structure stable,
+//! with checkpoints and progress lines.
+
+use crate::packing::Packing;
+use polypack_core::{Length, Speed};
+use std::fmt;
+use std::time::Instant;
+
+/// When a packing counts as finished. Every field is a flag.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StopCriterion {
+    /// Steps between checks.
+    pub check_every: u64,
+    /// Kinetic energy (particles + wall) below `ke_tol · σzz V`.
+    pub ke_tol: f64,
+    /// Packing fraction change between two checks below this.
+    pub phi_tol: f64,
+    /// Contact-number changes between two checks (sum over particles of |Δc| / 2) below
+    /// `net_tol · N`.
+    pub net_tol: f64,
+    /// Consecutive checks that must all pass.
+    pub window: u32,
+    /// Give up (an error) after this many steps.
+    pub max_steps: u64,
+}
+
+impl Default for StopCriterion {
+    fn default() -> Self {
+        StopCriterion { check_every: 1000, ke_tol: 1e-5, phi_tol: 2e-5, net_tol: 0.002, window: 5, max_steps: 20_000_000 }
+    }
+}
+
+impl StopCriterion {
+    /// Refuses settings that could never stop or make no sense.
+    pub fn validate(&self) -> Result<(), crate::scene::InputError> {
+        let bad = |name: &str, v: String, allowed: &str| {
+            Err(crate::scene::InputError(format!("{name} = {v} is not allowed: must be {allowed}")))
+        };
+        if self.check_every == 0 {
+            return bad("--check-every", "0".into(), "at least 1");
+        }
+        for (name, v) in [("--ke-tol", self.ke_tol), ("--phi-tol", self.phi_tol), ("--net-tol", self.net_tol)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(name, v.to_string(), "a finite number >= 0");
+            }
+        }
+        if self.window == 0 {
+            return bad("--window", "0".into(), "at least 1");
+        }
+        Ok(())
+    }
+}
+
+/// The stop criterion's memory, saved in checkpoints so a resume decides exactly as an
+/// uninterrupted run.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Watch {
+    /// Consecutive passing checks.
+    pub calm: u32,
+    /// Packing fraction at the previous check.
+    pub prev_phi: f64,
+    /// Contact number of each particle at the previous check.
+    pub prev_counts: Vec<u16>,
+}
+
+/// One progress report.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    /// Size ratio.
+    pub alpha: f64,
+    /// Steps so far.
+    pub step: u64,
+    /// Packing fraction.
+    pub phi: f64,
+    /// `KE / (σzz V)`.
+    pub ke_ratio: f64,
+    /// Contact-number changes since the previous check.
+    pub changes: u64,
+    /// Passing checks in a row, and how many are needed.
+    pub calm: (u32, u32),
+    /// Steps per second of this run.
+    pub rate: f64,
+    /// Seconds until `max_steps` at this rate (an upper bound of the time left).
+    pub eta_bound: f64,
+}
+
+impl fmt::Display for Progress {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "alpha {} step {} phi {:.5} KE/(sigma V) {:.2e} contact changes {} calm {}/{} {:.0} steps/s ETA <= {:.0} s",
+            self.alpha, self.step, self.phi, self.ke_ratio, self.changes, self.calm.0, self.calm.1, self.rate, self.eta_bound
+        )
+    }
+}
+
+/// Why a compaction did not finish.
+#[derive(Debug)]
+pub enum RunError {
+    /// The core refused a step.
+    Core {
+        /// Step at which it happened.
+        step: u64,
+        /// The error.
+        error: polypack_core::Error,
+    },
+    /// The stop criterion was not met within `max_steps`.
+    NotConverged {
+        /// Steps done.
+        steps: u64,
+        /// Last packing fraction.
+        phi: f64,
+        /// Last `KE / σV`.
+        ke_ratio: f64,
+        /// Last contact changes.
+        changes: u64,
+    },
+    /// Writing a checkpoint failed.
+    Io(std::io::Error),
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RunError::Core { step, error } => write!(f, "step {step}: {error}"),
+            RunError::NotConverged { steps, phi, ke_ratio, changes } => write!(
+                f,
+                "not converged after {steps} steps (--max-steps): phi {phi:.5}, KE/(sigma V) {ke_ratio:.2e}, contact changes {changes}; raise --max-steps or loosen the stop tolerances"
+            ),
+            RunError::Io(e) => write!(f, "checkpoint: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// Contact number (particle + wall contacts) of every particle.
+pub fn contact_numbers(p: &mut Packing) -> Result<Vec<u16>, polypack_core::Error> {
+    let c = p.sim.census()?;
+    Ok(c.pair_counts.iter().zip(&c.wall_counts).map(|(a, b)| a + u16::from(*b)).collect())
+}
+
+/// `KE / (σ V)` of the current state.
+pub fn ke_ratio(p: &Packing) -> f64 {
+    let (ke, kw) = p.sim.kinetic_energy(&p.masses, p.wall_mass);
+    (ke + kw) / p.stress_volume()
+}
+
+/// Compacts until `stop` holds. `checkpoint` is called every `checkpoint_every` checks,
+/// `progress` at every check.
+pub fn compact(
+    p: &mut Packing,
+    stop: &StopCriterion,
+    watch: &mut Watch,
+    checkpoint_every: u64,
+    checkpoint: &mut dyn FnMut(&Packing, &Watch) -> std::io::Result<()>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<(), RunError> {
+    let start = Instant::now();
+    let start_step = p.sim.steps;
+    let mut checks = 0u64;
+    loop {
+        let step = p.sim.steps;
+        if step >= stop.max_steps {
+            let counts = contact_numbers(p).map_err(|error| RunError::Core { step, error })?;
+            return Err(RunError::NotConverged { steps: step, phi: p.phi(), ke_ratio: ke_ratio(p), changes: changes(&watch.prev_counts, &counts) });
+        }
+        let n = stop.check_every.min(stop.max_steps - step);
+        p.sim.run(n).map_err(|error| RunError::Core { step: p.sim.steps, error })?;
+        let counts = contact_numbers(p).map_err(|error| RunError::Core { step: p.sim.steps, error })?;
+        let phi = p.phi();
+        let ke = ke_ratio(p);
+        let ch = changes(&watch.prev_counts, &counts);
+        let ok = ke < stop.ke_tol
+            && (phi - watch.prev_phi).abs() < stop.phi_tol
+            && (ch as f64) <= stop.net_tol * p.sim.len() as f64;
+        watch.calm = if ok { watch.calm + 1 } else { 0 };
+        watch.prev_phi = phi;
+        watch.prev_counts = counts;
+        checks += 1;
+        let elapsed = start.elapsed().as_secs_f64().max(1e-9);
+        let rate = (p.sim.steps - start_step) as f64 / elapsed;
+        progress(&Progress {
+            alpha: p.alpha,
+            step: p.sim.steps,
+            phi,
+            ke_ratio: ke,
+            changes: ch,
+            calm: (watch.calm, stop.window),
+            rate,
+            eta_bound: (stop.max_steps - p.sim.steps) as f64 / rate.max(1e-9),
+        });
+        if watch.calm >= stop.window {
+            return Ok(());
+        }
+        if checkpoint_every > 0 && checks % checkpoint_every == 0 {
+            checkpoint(p, watch).map_err(RunError::Io)?;
+        }
+    }
+}
+
+fn changes(prev: &[u16], now: &[u16]) -> u64 {
+    if prev.len() != now.len() {
+        return now.len() as u64;
+    }
+    let d: u64 = prev.iter().zip(now).map(|(a, b)| u64::from(a.abs_diff(*b))).sum();
+    d.div_ceil(2)
+}
+
+const MAGIC: &[u8; 8] = b"PPCK0001";
+
+/// Serialises the dynamic state and the watch (the rest is rebuilt from the configuration).
+pub fn checkpoint_bytes(p: &Packing, w: &Watch) -> Vec<u8> {
+    let n = p.sim.len();
+    let mut b = Vec::with_capacity(64 + 48 * n + 2 * n);
+    b.extend_from_slice(MAGIC);
+    for x in [p.sim.steps, n as u64, p.sim.wall.z.to_bits() as u64, p.sim.wall.vz.to_bits() as u64, u64::from(w.calm), w.prev_phi.to_bits()] {
+        b.extend_from_slice(&x.to_le_bytes());
+    }
+    for x in &p.sim.positions {
+        for c in x {
+            b.extend_from_slice(&c.to_bits().to_le_bytes());
+        }
+    }
+    for v in &p.sim.velocities {
+        for c in v {
+            b.extend_from_slice(&c.to_bits().to_le_bytes());
+        }
+    }
+    b.extend_from_slice(&(w.prev_counts.len() as u64).to_le_bytes());
+    for c in &w.prev_counts {
+        b.extend_from_slice(&c.to_le_bytes());
+    }
+    b
+}
+
+/// Restores a checkpoint into a freshly set-up packing of the same configuration.
+pub fn restore(p: &mut Packing, bytes: &[u8]) -> Result<Watch, String> {
+    let mut at = 0usize;
+    let mut take = |k: usize| -> Result<&[u8], String> {
+        let s = bytes.get(at..at + k).ok_or("checkpoint is truncated")?;
+        at += k;
+        Ok(s)
+    };
+    if take(8)? != MAGIC {
+        return Err("not a polypack checkpoint (bad magic)".into());
+    }
+    let mut u = || -> Result<u64, String> { Ok(u64::from_le_bytes(take(8)?.try_into().map_err(|_| "truncated")?)) };
+    let steps = u()?;
+    let n = u()? as usize;
+    if n != p.sim.len() {
+        return Err(format!("checkpoint holds {n} particles, the configuration {}", p.sim.len()));
+    }
+    let wz = u()? as i64;
+    let wv = u()? as i64;
+    let calm = u()? as u32;
+    let prev_phi = f64::from_bits(u()?);
+    let mut read_i64 = || -> Result<i64, String> { Ok(i64::from_le_bytes(take(8)?.try_into().map_err(|_| "truncated")?)) };
+    let mut pos = Vec::with_capacity(n);
+    for _ in 0..n {
+        pos.push([Length::from_bits(read_i64()?), Length::from_bits(read_i64()?), Length::from_bits(read_i64()?)]);
+    }
+    let mut vel = Vec::with_capacity(n);
+    for _ in 0..n {
+        vel.push([Speed::from_bits(read_i64()?), Speed::from_bits(read_i64()?), Speed::from_bits(read_i64()?)]);
+    }
+    let k = u64::from_le_bytes(take(8)?.try_into().map_err(|_| "truncated")?) as usize;
+    let mut prev_counts = Vec::with_capacity(k);
+    for _ in 0..k {
+        prev_counts.push(u16::from_le_bytes(take(2)?.try_into().map_err(|_| "truncated")?));
+    }
+    p.sim.positions = pos;
+    p.sim.velocities = vel;
+    p.sim.wall.z = Length::from_bits(wz);
+    p.sim.wall.vz = Speed::from_bits(wv);
+    p.sim.steps = steps;
+    p.sim.invalidate();
+    Ok(Watch { calm, prev_phi, prev_counts })
+}

@@ -1,0 +1,233 @@
+//! Turns a finished packing into its structure and its files (DESIGN §3).
+
+use crate::analysis::{analyse, Cell, Link, Structure};
+use crate::atomic;
+use crate::packing::Packing;
+use polypack_core::hash::state_hash;
+use polypack_core::ContactPartner;
+use std::fmt::Write as _;
+use std::io;
+use std::path::Path;
+
+/// Bulk window margin next to each wall, in units of `d_max`.
+pub const BULK_MARGIN_DMAX: f64 = 3.0;
+
+/// Header of `summary.csv` (and of each packing's `result.csv`).
+pub const SUMMARY_HEADER: &[&str] = &[
+    "alpha", "particles", "seed", "phi", "phi_bulk", "z", "z_mech", "z_bulk", "rattler_fraction", "floating_fraction",
+    "p_c3", "p_c4", "p_c5", "p_c6", "p_c7", "steps", "sim_time_s", "wall_time_s", "max_overlap_ratio",
+    "wall_force_ratio", "state_hash",
+];
+
+/// A contact with everything the outputs need.
+#[derive(Debug, Clone, Copy)]
+struct Chain {
+    i: usize,
+    partner: ContactPartner,
+    overlap: f64,
+}
+
+/// What a finished packing yields.
+#[derive(Debug, Clone)]
+pub struct Finished {
+    /// The structure.
+    pub structure: Structure,
+    /// Summary row, in [`SUMMARY_HEADER`] order.
+    pub row: Vec<String>,
+    /// `δ_max / d_max`.
+    pub max_overlap_ratio: f64,
+    /// FNV-1a of the final state.
+    pub hash: u64,
+}
+
+/// Analyses the packing and writes its directory (particles, contacts, snapshots, result).
+pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Finished> {
+    let census = p.sim.census().map_err(|e| io::Error::other(e.to_string()))?;
+    let n = p.sim.len();
+    let class: Vec<usize> = (0..n).map(|i| p.sim.class_of(i)).collect();
+    let diameter: Vec<f64> = class.iter().map(|&c| p.diameter(c)).collect();
+    let z: Vec<f64> = p.sim.positions.iter().map(|x| x[2].to_num::<f64>()).collect();
+    let height = p.sim.wall.z.to_num::<f64>();
+    let chains: Vec<Chain> = census
+        .contacts
+        .iter()
+        .map(|c| Chain { i: c.i as usize, partner: c.partner, overlap: c.overlap.to_num::<f64>() })
+        .collect();
+    let links: Vec<Link> = chains
+        .iter()
+        .map(|c| Link { i: c.i, j: if let ContactPartner::Particle(j) = c.partner { Some(j as usize) } else { None } })
+        .collect();
+    let d_max = p.reduced.diameters.iter().copied().fold(1.0, f64::max);
+    let cell = Cell { z: &z, diameter: &diameter, class: &class, classes: p.counts.len(), area: p.box_len[0] * p.box_len[1], height };
+    let structure = analyse(&cell, &links, BULK_MARGIN_DMAX * d_max);
+    let max_overlap = chains.iter().map(|c| c.overlap).fold(0.0, f64::max);
+    let max_overlap_ratio = max_overlap / d_max;
+    let load = p.reduced.stress * p.box_len[0] * p.box_len[1];
+    let wall_force_ratio = census.totals.top_force_bits as f64 / 2f64.powi(40) / load;
+    let hash = state_hash(&p.sim.positions, &p.sim.velocities, &p.sim.wall);
+    let sim_time = p.sim.steps as f64 * p.dt * p.reduced.time;
+    let s = &structure;
+    let row: Vec<String> = vec![
+        format!("{}", p.alpha),
+        n.to_string(),
+        p.seed.to_string(),
+        format!("{:.6}", s.phi),
+        format!("{:.6}", s.phi_bulk),
+        format!("{:.4}", s.z),
+        format!("{:.4}", s.z_mech),
+        format!("{:.4}", s.z_bulk),
+        format!("{:.5}", s.rattler_fraction),
+        format!("{:.5}", s.floating_fraction),
+        format!("{:.5}", s.pc(3)),
+        format!("{:.5}", s.pc(4)),
+        format!("{:.5}", s.pc(5)),
+        format!("{:.5}", s.pc(6)),
+        format!("{:.5}", s.pc(7)),
+        p.sim.steps.to_string(),
+        format!("{:.6e}", sim_time),
+        format!("{:.2}", wall_seconds),
+        format!("{:.3e}", max_overlap_ratio),
+        format!("{:.5}", wall_force_ratio),
+        format!("{hash:016x}"),
+    ];
+
+    let contacts = census.pair_counts.iter().zip(&census.wall_counts).map(|(a, b)| *a as usize + *b as usize);
+    let mut rows = Vec::with_capacity(n);
+    for (i, c) in contacts.enumerate() {
+        let x = &p.sim.positions[i];
+        let v = &p.sim.velocities[i];
+        rows.push(vec![
+            i.to_string(),
+            class[i].to_string(),
+            format!("{}", diameter[i]),
+            format!("{}", x[0]),
+            format!("{}", x[1]),
+            format!("{}", x[2]),
+            format!("{}", v[0]),
+            format!("{}", v[1]),
+            format!("{}", v[2]),
+            c.to_string(),
+        ]);
+    }
+    atomic::write_csv(&dir.join("particles.csv"), &["id", "class", "d_r", "x", "y", "z", "vx", "vy", "vz", "contacts"], &rows)?;
+
+    // Contact forces in newtons: k_n δ, δ in d_min.
+    let newtons = p.reduced.d_min * p.stiffness();
+    let rows: Vec<Vec<String>> = chains
+        .iter()
+        .map(|c| {
+            let (j, kind) = match c.partner {
+                ContactPartner::Particle(j) => (j as i64, "particle"),
+                ContactPartner::BottomWall => (-1, "bottom_wall"),
+                ContactPartner::TopWall => (-2, "top_wall"),
+            };
+            vec![c.i.to_string(), j.to_string(), kind.into(), format!("{:e}", c.overlap), format!("{:e}", c.overlap * newtons)]
+        })
+        .collect();
+    atomic::write_csv(&dir.join("contacts.csv"), &["i", "j", "kind", "overlap", "normal_force_n"], &rows)?;
+    atomic::write(&dir.join("snapshot.xyz"), xyz(p, &diameter, &class).as_bytes())?;
+    atomic::write(&dir.join("snapshot.vtk"), vtk(p, &diameter, &class, &chains, newtons).as_bytes())?;
+
+    let mut conn = Vec::new();
+    for (c, &k) in s.pc_counts.iter().enumerate() {
+        conn.push(vec![format!("{}", p.alpha), p.seed.to_string(), c.to_string(), k.to_string(), format!("{:.6}", k as f64 / n as f64)]);
+    }
+    atomic::write_csv(&dir.join("connectivity.csv"), &["alpha", "seed", "c", "count", "fraction"], &conn)?;
+    let mut by = Vec::new();
+    for (cl, counts) in s.pdc_counts.iter().enumerate() {
+        for (c, &k) in counts.iter().enumerate() {
+            by.push(vec![
+                format!("{}", p.alpha),
+                p.seed.to_string(),
+                cl.to_string(),
+                format!("{:.4}", p.diameter(cl)),
+                c.to_string(),
+                k.to_string(),
+                format!("{:.6}", k as f64 / n as f64),
+            ]);
+        }
+    }
+    atomic::write_csv(&dir.join("connectivity_by_size.csv"), &["alpha", "seed", "class", "d_r", "c", "count", "fraction"], &by)?;
+    // Written last: its presence marks the packing as finished.
+    atomic::write_csv(&dir.join("result.csv"), SUMMARY_HEADER, &[row.clone()])?;
+    Ok(Finished { structure, row, max_overlap_ratio, hash })
+}
+
+/// Extended XYZ (OVITO reads it): positions in `d_min`, radius, class, contacts.
+fn xyz(p: &Packing, diameter: &[f64], class: &[usize]) -> String {
+    let n = p.sim.len();
+    let mut s = String::with_capacity(80 * n);
+    let _ = writeln!(s, "{n}");
+    let _ = writeln!(
+        s,
+        "Lattice=\"{} 0 0 0 {} 0 0 0 {}\" Properties=species:S:1:pos:R:3:radius:R:1:class:I:1 pbc=\"T T F\" unit=d_min d_min_m={:e}",
+        p.box_len[0],
+        p.box_len[1],
+        p.sim.wall.z.to_num::<f64>(),
+        p.reduced.d_min
+    );
+    for i in 0..n {
+        let x = &p.sim.positions[i];
+        let _ = writeln!(s, "P {} {} {} {} {}", x[0], x[1], x[2], diameter[i] / 2.0, class[i]);
+    }
+    s
+}
+
+/// Legacy VTK polydata (ParaView reads it): particles as vertices with radius and class, force
+/// chains as lines between centres (to the periodic image across a seam) with the force.
+fn vtk(p: &Packing, diameter: &[f64], class: &[usize], chains: &[Chain], newtons: f64) -> String {
+    let n = p.sim.len();
+    let pos: Vec<[f64; 3]> = p.sim.positions.iter().map(|x| x.map(|c| c.to_num::<f64>())).collect();
+    let mut points = pos.clone();
+    let mut lines = Vec::new();
+    for c in chains {
+        if let ContactPartner::Particle(j) = c.partner {
+            let (a, b) = (pos[c.i], pos[j as usize]);
+            let mut end = b;
+            for k in 0..2 {
+                let l = p.box_len[k];
+                let d = b[k] - a[k];
+                if d > l / 2.0 {
+                    end[k] -= l;
+                } else if d < -l / 2.0 {
+                    end[k] += l;
+                }
+            }
+            let e = if end == b { j as usize } else {
+                points.push(end);
+                points.len() - 1
+            };
+            lines.push((c.i, e, c.overlap * newtons));
+        }
+    }
+    let mut s = String::new();
+    let _ = writeln!(s, "# vtk DataFile Version 3.0\npolypack packing alpha {}\nASCII\nDATASET POLYDATA", p.alpha);
+    let _ = writeln!(s, "POINTS {} double", points.len());
+    for x in &points {
+        let _ = writeln!(s, "{} {} {}", x[0], x[1], x[2]);
+    }
+    let _ = writeln!(s, "VERTICES {} {}", n, 2 * n);
+    for i in 0..n {
+        let _ = writeln!(s, "1 {i}");
+    }
+    let _ = writeln!(s, "LINES {} {}", lines.len(), 3 * lines.len());
+    for (a, b, _) in &lines {
+        let _ = writeln!(s, "2 {a} {b}");
+    }
+    let _ = writeln!(s, "POINT_DATA {}\nSCALARS radius double 1\nLOOKUP_TABLE default", points.len());
+    for k in 0..points.len() {
+        let _ = writeln!(s, "{}", if k < n { diameter[k] / 2.0 } else { 0.0 });
+    }
+    let _ = writeln!(s, "SCALARS class int 1\nLOOKUP_TABLE default");
+    for k in 0..points.len() {
+        let _ = writeln!(s, "{}", if k < n { class[k] as i64 } else { -1 });
+    }
+    let _ = writeln!(s, "CELL_DATA {}\nSCALARS normal_force_n double 1\nLOOKUP_TABLE default", n + lines.len());
+    for _ in 0..n {
+        let _ = writeln!(s, "0");
+    }
+    for (_, _, f) in &lines {
+        let _ = writeln!(s, "{f:e}");
+    }
+    s
+}
