@@ -28,6 +28,7 @@ pub mod error;
 pub mod hash;
 pub mod model;
 pub mod neighbor;
+mod overlap;
 pub mod pair;
 pub mod state;
 pub mod step;

@@ -44,6 +44,8 @@ pub struct Model {
     pub(crate) radius: [i64; MAX_CLASSES],
     /// `(R_i + R_j)^2`, raw Q.64.
     pub(crate) contact2: [[u128; MAX_CLASSES]; MAX_CLASSES],
+    /// `1/S` and `1/2S` of each class pair, for the overlap series.
+    pub(crate) pair_inverse: [[crate::overlap::PairInverse; MAX_CLASSES]; MAX_CLASSES],
     /// `(R_i + R_j + skin)^2`, raw Q.64.
     pub(crate) cutoff2: [[u128; MAX_CLASSES]; MAX_CLASSES],
     /// `dt / m`, raw Q.60.
@@ -148,6 +150,7 @@ impl Model {
             radius: [0; MAX_CLASSES],
             contact2: [[0; MAX_CLASSES]; MAX_CLASSES],
             cutoff2: [[0; MAX_CLASSES]; MAX_CLASSES],
+            pair_inverse: [[crate::overlap::PairInverse::default(); MAX_CLASSES]; MAX_CLASSES],
             kick: [0; MAX_CLASSES],
             damp_pair: [[0; MAX_CLASSES]; MAX_CLASSES],
             damp_bottom: [0; MAX_CLASSES],
@@ -210,6 +213,7 @@ impl Model {
                 let s = (m.radius[a] + m.radius[b]) as i128;
                 let sc = s + skin as i128;
                 m.contact2[a][b] = (s * s) as u128;
+                m.pair_inverse[a][b] = crate::overlap::PairInverse::new(s as i64);
                 m.cutoff2[a][b] = (sc * sc) as u128;
                 let (ma, mb) = (spec.masses[a].to_bits(), spec.masses[b].to_bits());
                 m.coef_pair[a][b] = coef(m_eff(ma, mb));

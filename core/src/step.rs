@@ -27,6 +27,7 @@ use crate::classes::ClassMap;
 use crate::error::{Buffer, Error};
 use crate::model::Model;
 use crate::neighbor::NeighborList;
+use crate::overlap::overlap_and_inverse;
 use crate::pair::{norm2, separation, wrap};
 use crate::state::State;
 use crate::units::{mul_round, Speed, FORCE_FRAC, KICK_FRAC, LENGTH_FRAC, RECIP_FRAC, SPEED_FRAC};
@@ -136,13 +137,11 @@ fn forces<C: ClassMap, const DAMPED: bool>(
                 continue;
             }
             let s = ri + model.radius[cj];
-            let r = r2.isqrt() as i64;
-            if 2 * r < s {
+            let (delta, inv) = overlap_and_inverse(s, model.contact2[ci][cj], r2, model.pair_inverse[ci][cj]);
+            if 2 * delta > s {
                 return Err(Error::ExcessiveOverlap { i, j });
             }
-            // 1/r with 31 fractional bits: r ≥ s/2 > 0.
-            let inv = (i64::MAX as u64 / r as u64) as i64;
-            let mut f = (s - r) << ELASTIC_SHIFT;
+            let mut f = delta << ELASTIC_SHIFT;
             if DAMPED {
                 let vj = vel[j];
                 let mut dot = 0i128;

@@ -10,3 +10,6 @@ pub mod atomic;
 pub mod config;
 pub mod protocol;
 pub mod report;
+pub mod spec;
+pub mod sweep;
+pub mod cli;

@@ -1,0 +1,149 @@
+//! Command-line interface of the `host` binary.
+
+use crate::config::RunConfig;
+use crate::packing::Numerics;
+use crate::protocol::StopCriterion;
+use crate::scene::{self, Physics};
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// polypack: jammed packings of frictionless polydisperse spheres, bit-reproducible.
+#[derive(Debug, Parser)]
+#[command(name = "host", version, about, after_help = "Examples:\n  host sweep --alpha 1..5 --particles 3000 --force --out out/quick\n  host sweep --alpha 1..5 --seeds 1..3 --out results/paper\n  host run --alpha 3 --particles 5000 --out out/a3\n  host table1")]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Build one packing.
+    Run {
+        /// Size ratio d_max / d_min (>= 1).
+        #[arg(long, default_value_t = 1.0)]
+        alpha: f64,
+        /// Placement seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Shared options.
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Build packings for several size ratios (and seeds): the paper's study.
+    Sweep {
+        /// Size ratios: A, A..B (step 1), A..B:STEP, or a,b,c.
+        #[arg(long, default_value = "1..5")]
+        alpha: String,
+        /// Seeds: S, A..B or a,b,c.
+        #[arg(long, default_value = "1")]
+        seeds: String,
+        /// Shared options.
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Print the paper's Table 1 (minimum particle numbers) as CSV.
+    Table1,
+}
+
+/// Options shared by `run` and `sweep`.
+#[derive(Debug, Args)]
+pub struct Common {
+    /// Number of particles per packing.
+    #[arg(long, default_value_t = 25_000)]
+    pub particles: usize,
+    /// Run even if --particles is below N_p^min of Table 1.
+    #[arg(long)]
+    pub force: bool,
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Worker threads: packings of a sweep run concurrently (results are identical for any value).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// No progress lines on stderr.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Normal stiffness k_n, N/m.
+    #[arg(long, default_value_t = 1e6)]
+    pub kn: f64,
+    /// Normal damping c_n, kg/s.
+    #[arg(long, default_value_t = 1500.0)]
+    pub cn: f64,
+    /// Particle density, kg/m^3.
+    #[arg(long, default_value_t = 2500.0)]
+    pub density: f64,
+    /// Applied stress sigma_zz on the top wall, Pa.
+    #[arg(long, default_value_t = 2e5)]
+    pub sigma: f64,
+    /// Largest diameter d_max, m (default: 1e-3 k_n / (4 sigma), so delta_max/d_max ~ 1e-3).
+    #[arg(long)]
+    pub d_max: Option<f64>,
+    /// Time step as a fraction of the smallest-pair contact time.
+    #[arg(long, default_value_t = Numerics::default().dt_factor)]
+    pub dt_factor: f64,
+    /// Verlet skin, in d_min.
+    #[arg(long, default_value_t = Numerics::default().skin)]
+    pub skin: f64,
+    /// Top wall mass as a fraction of the total particle mass.
+    #[arg(long, default_value_t = Numerics::default().wall_mass_ratio)]
+    pub wall_mass_ratio: f64,
+    /// Packing fraction of the initial random gas.
+    #[arg(long, default_value_t = Numerics::default().gas_fraction)]
+    pub gas_fraction: f64,
+    /// Cap on each contact's damping ratio (0 = apply c_n literally).
+    #[arg(long, default_value_t = Numerics::default().damping_ratio_cap)]
+    pub damping_ratio_cap: f64,
+    /// Steps between stop-criterion checks.
+    #[arg(long, default_value_t = StopCriterion::default().check_every)]
+    pub check_every: u64,
+    /// Stop when KE < ke_tol * sigma * V ...
+    #[arg(long, default_value_t = StopCriterion::default().ke_tol)]
+    pub ke_tol: f64,
+    /// ... and |d phi| between checks < phi_tol ...
+    #[arg(long, default_value_t = StopCriterion::default().phi_tol)]
+    pub phi_tol: f64,
+    /// ... and contact-number changes between checks <= net_tol * N ...
+    #[arg(long, default_value_t = StopCriterion::default().net_tol)]
+    pub net_tol: f64,
+    /// ... for this many consecutive checks.
+    #[arg(long, default_value_t = StopCriterion::default().window)]
+    pub window: u32,
+    /// Give up (exit code 1) after this many steps.
+    #[arg(long, default_value_t = StopCriterion::default().max_steps)]
+    pub max_steps: u64,
+}
+
+impl Common {
+    /// The configuration of one packing.
+    pub fn config(&self, alpha: f64, seed: u64) -> RunConfig {
+        RunConfig {
+            alpha,
+            particles: self.particles,
+            seed,
+            physics: Physics {
+                stiffness: self.kn,
+                damping: self.cn,
+                density: self.density,
+                stress: self.sigma,
+                d_max: self.d_max.unwrap_or_else(|| scene::default_d_max(self.kn, self.sigma)),
+            },
+            numerics: Numerics {
+                dt_factor: self.dt_factor,
+                skin: self.skin,
+                wall_mass_ratio: self.wall_mass_ratio,
+                gas_fraction: self.gas_fraction,
+                damping_ratio_cap: self.damping_ratio_cap,
+            },
+            stop: StopCriterion {
+                check_every: self.check_every,
+                ke_tol: self.ke_tol,
+                phi_tol: self.phi_tol,
+                net_tol: self.net_tol,
+                window: self.window,
+                max_steps: self.max_steps,
+            },
+        }
+    }
+}

@@ -1,0 +1,203 @@
+//! Runs packings (one, or a sweep over α and seeds) into an output directory, resuming what a
+//! previous run left: finished packings are skipped, unfinished ones continue from their
+//! checkpoint, and the result is the same bits as an uninterrupted run.
+
+use crate::atomic;
+use crate::config::RunConfig;
+use crate::packing::{check_particles, setup};
+use crate::protocol::{checkpoint_bytes, compact, restore, Watch};
+use crate::report::{finish, SUMMARY_HEADER};
+use crate::scene::InputError;
+use std::fs;
+use std::io;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Checks between checkpoints.
+pub const CHECKPOINT_EVERY: u64 = 20;
+
+/// A sweep: the configurations of its packings, in order.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// Packings.
+    pub jobs: Vec<RunConfig>,
+    /// Output directory.
+    pub out: PathBuf,
+    /// Refuse-to-run check of Table 1 overridden.
+    pub force: bool,
+    /// No progress lines.
+    pub quiet: bool,
+}
+
+/// Why a sweep stopped.
+#[derive(Debug)]
+pub enum SweepError {
+    /// Bad input (exit code 2).
+    Input(InputError),
+    /// A packing failed (exit code 1).
+    Run(String),
+}
+
+impl From<InputError> for SweepError {
+    fn from(e: InputError) -> Self {
+        SweepError::Input(e)
+    }
+}
+
+/// Directory of one packing: `alpha-<α>` when the sweep has one seed, else
+/// `alpha-<α>-seed-<s>`.
+pub fn packing_dir(out: &Path, cfg: &RunConfig, several_seeds: bool) -> PathBuf {
+    if several_seeds {
+        out.join(format!("alpha-{}-seed-{}", cfg.alpha, cfg.seed))
+    } else {
+        out.join(format!("alpha-{}", cfg.alpha))
+    }
+}
+
+/// Makes sure `out` exists and is writable before anything runs.
+pub fn prepare_out(out: &Path) -> Result<(), InputError> {
+    let unwritable = |e: io::Error| InputError(format!("--out = {} is not a writable directory: {e}", out.display()));
+    fs::create_dir_all(out).map_err(unwritable)?;
+    let probe = out.join(".polypack-write-test");
+    fs::write(&probe, b"").map_err(unwritable)?;
+    fs::remove_file(&probe).map_err(unwritable)?;
+    Ok(())
+}
+
+impl Sweep {
+    /// Validates every job up front, so bad input fails before anything is written.
+    pub fn validate(&self) -> Result<(), InputError> {
+        for j in &self.jobs {
+            crate::scene::validate_alpha(j.alpha)?;
+            j.physics.validate()?;
+            j.numerics.validate()?;
+            j.stop.validate()?;
+            check_particles(j.alpha, j.particles, self.force)?;
+        }
+        Ok(())
+    }
+
+    /// Runs every packing on one thread, then writes the sweep tables.
+    pub fn run(&self) -> Result<Vec<Vec<String>>, SweepError> {
+        self.run_parallel(1)
+    }
+
+    /// Runs the packings on up to `threads` worker threads (each packing is independent and
+    /// deterministic, so the results do not depend on `threads`), then writes the sweep
+    /// tables in job order. Returns the summary rows.
+    pub fn run_parallel(&self, threads: usize) -> Result<Vec<Vec<String>>, SweepError> {
+        self.validate()?;
+        prepare_out(&self.out)?;
+        let seeds: std::collections::BTreeSet<u64> = self.jobs.iter().map(|j| j.seed).collect();
+        let several = seeds.len() > 1;
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let results: Vec<std::sync::Mutex<Option<Result<Vec<String>, SweepError>>>> =
+            self.jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+        std::thread::scope(|s| {
+            for _ in 0..threads.clamp(1, self.jobs.len().max(1)) {
+                s.spawn(|| loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(cfg) = self.jobs.get(k) else { break };
+                    let r = self.run_one(cfg, &packing_dir(&self.out, cfg, several));
+                    let failed = r.is_err();
+                    if let Ok(mut slot) = results[k].lock() {
+                        *slot = Some(r);
+                    }
+                    if failed {
+                        break;
+                    }
+                });
+            }
+        });
+        let mut rows = Vec::new();
+        let mut conn = Vec::new();
+        let mut by_size = Vec::new();
+        for (cfg, slot) in self.jobs.iter().zip(results) {
+            let dir = packing_dir(&self.out, cfg, several);
+            let r = slot.into_inner().ok().flatten();
+            let row = match r {
+                Some(r) => r?,
+                None => return Err(SweepError::Run(format!("alpha {} seed {}: not run (an earlier packing failed)", cfg.alpha, cfg.seed))),
+            };
+            rows.push(row);
+            conn.extend(read_rows(&dir.join("connectivity.csv")).map_err(|e| SweepError::Run(e.to_string()))?);
+            by_size.extend(read_rows(&dir.join("connectivity_by_size.csv")).map_err(|e| SweepError::Run(e.to_string()))?);
+        }
+        let io = |e: io::Error| SweepError::Run(format!("writing sweep tables: {e}"));
+        atomic::write_csv(&self.out.join("summary.csv"), SUMMARY_HEADER, &rows).map_err(io)?;
+        atomic::write_csv(&self.out.join("connectivity.csv"), &["alpha", "seed", "c", "count", "fraction"], &conn).map_err(io)?;
+        atomic::write_csv(&self.out.join("connectivity_by_size.csv"), &["alpha", "seed", "class", "d_r", "c", "count", "fraction"], &by_size)
+            .map_err(io)?;
+        Ok(rows)
+    }
+
+    fn run_one(&self, cfg: &RunConfig, dir: &Path) -> Result<Vec<String>, SweepError> {
+        let io = |e: io::Error| SweepError::Run(format!("{}: {e}", dir.display()));
+        fs::create_dir_all(dir).map_err(io)?;
+        let toml = cfg.to_toml();
+        let cfg_path = dir.join("config.toml");
+        let result = dir.join("result.csv");
+        let ckpt = dir.join("checkpoint.bin");
+        let same_job = fs::read_to_string(&cfg_path).is_ok_and(|old| old == toml);
+        if !same_job {
+            // A different (or no) job was here: start afresh.
+            for f in [&result, &ckpt] {
+                let _ = fs::remove_file(f);
+            }
+            atomic::write(&cfg_path, toml.as_bytes()).map_err(io)?;
+        }
+        if same_job && result.exists() {
+            let rows = read_rows(&result).map_err(io)?;
+            if let Some(r) = rows.into_iter().next() {
+                if !self.quiet {
+                    eprintln!("alpha {} seed {}: finished earlier, skipped", cfg.alpha, cfg.seed);
+                }
+                return Ok(r);
+            }
+        }
+        let mut p = setup(&cfg.physics, cfg.alpha, cfg.particles, cfg.seed, &cfg.numerics)?;
+        let mut watch = Watch::default();
+        let mut wall_before = 0.0;
+        if same_job && ckpt.exists() {
+            let bytes = fs::read(&ckpt).map_err(io)?;
+            watch = restore(&mut p, &bytes).map_err(|e| SweepError::Run(format!("{}: {e}", ckpt.display())))?;
+            wall_before = fs::read_to_string(dir.join("wall_time.txt")).ok().and_then(|s| s.trim().parse().ok()).unwrap_or(0.0);
+            if !self.quiet {
+                eprintln!("alpha {} seed {}: resuming from step {}", cfg.alpha, cfg.seed, p.sim.steps);
+            }
+        }
+        let start = Instant::now();
+        let quiet = self.quiet;
+        let mut save = |p: &crate::packing::Packing, w: &Watch| -> io::Result<()> {
+            atomic::write(&ckpt, &checkpoint_bytes(p, w))?;
+            atomic::write(&dir.join("wall_time.txt"), format!("{}", wall_before + start.elapsed().as_secs_f64()).as_bytes())
+        };
+        let mut progress = |pr: &crate::protocol::Progress| {
+            if !quiet {
+                eprintln!("{pr}");
+            }
+        };
+        compact(&mut p, &cfg.stop, &mut watch, CHECKPOINT_EVERY, &mut save, &mut progress)
+            .map_err(|e| SweepError::Run(format!("alpha {} seed {}: {e}", cfg.alpha, cfg.seed)))?;
+        save(&p, &watch).map_err(io)?;
+        let done = finish(&mut p, dir, wall_before + start.elapsed().as_secs_f64()).map_err(io)?;
+        if !self.quiet {
+            eprintln!(
+                "alpha {} seed {}: done in {} steps, phi {:.4} z_mech {:.3} hash {:016x}",
+                cfg.alpha, cfg.seed, p.sim.steps, done.structure.phi, done.structure.z_mech, done.hash
+            );
+        }
+        Ok(done.row)
+    }
+}
+
+/// Data rows of a CSV file (header skipped).
+pub fn read_rows(path: &Path) -> io::Result<Vec<Vec<String>>> {
+    let mut r = csv::Reader::from_path(path).map_err(|e| io::Error::other(format!("{}: {e}", path.display())))?;
+    let mut out = Vec::new();
+    for rec in r.records() {
+        let rec = rec.map_err(|e| io::Error::other(format!("{}: {e}", path.display())))?;
+        out.push(rec.iter().map(str::to_string).collect());
+    }
+    Ok(out)
+}
