@@ -1,1 +1,7 @@
-//! Integration tests.
+//! Integration tests of polypack: physics against analytic solutions, neighbour search against
+//! brute force, and the host's protocol end to end. One test binary, a module per area.
+
+mod collision;
+mod neighbors;
+mod support;
+mod walls;

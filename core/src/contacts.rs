@@ -99,26 +99,51 @@ pub fn count_contacts<C: ClassMap>(
                 pair_counts[i] = pair_counts[i].saturating_add(1);
                 pair_counts[jj] = pair_counts[jj].saturating_add(1);
                 let overlap = Length::from_bits(ri + model.radius[cj] - r);
-                push(Contact { i: i as u32, partner: ContactPartner::Particle(j), overlap }, &mut out);
+                push(
+                    Contact {
+                        i: i as u32,
+                        partner: ContactPartner::Particle(j),
+                        overlap,
+                    },
+                    &mut out,
+                );
             }
         }
         let z = positions[i][2].to_bits();
         if ri - z > 0 {
             t.bottom += 1;
             wall_counts[i] += 1;
-            push(Contact { i: i as u32, partner: ContactPartner::BottomWall, overlap: Length::from_bits(ri - z) }, &mut out);
+            push(
+                Contact {
+                    i: i as u32,
+                    partner: ContactPartner::BottomWall,
+                    overlap: Length::from_bits(ri - z),
+                },
+                &mut out,
+            );
         }
         let top = z + ri - wall_z.to_bits();
         if top > 0 {
             t.top += 1;
             wall_counts[i] += 1;
             t.top_force_bits += top << (crate::units::FORCE_FRAC - LENGTH_FRAC);
-            push(Contact { i: i as u32, partner: ContactPartner::TopWall, overlap: Length::from_bits(top) }, &mut out);
+            push(
+                Contact {
+                    i: i as u32,
+                    partner: ContactPartner::TopWall,
+                    overlap: Length::from_bits(top),
+                },
+                &mut out,
+            );
         }
     }
     if let Some(buf) = out {
         if buf.len() < written {
-            return Err(Error::BufferTooSmall { buffer: Buffer::Contacts, needed: written, provided: buf.len() });
+            return Err(Error::BufferTooSmall {
+                buffer: Buffer::Contacts,
+                needed: written,
+                provided: buf.len(),
+            });
         }
     }
     Ok(t)

@@ -73,14 +73,24 @@ pub enum Error {
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
-            Error::BufferTooSmall { buffer, needed, provided } => write!(
+            Error::BufferTooSmall {
+                buffer,
+                needed,
+                provided,
+            } => write!(
                 f,
                 "buffer {buffer:?} too small: {needed} elements needed, {provided} provided"
             ),
             Error::Overflow { quantity, particle } => {
-                write!(f, "fixed-point overflow of {quantity} at particle {particle}")
+                write!(
+                    f,
+                    "fixed-point overflow of {quantity} at particle {particle}"
+                )
             }
-            Error::UnstableTimeStep { dt_bits, bound_bits } => write!(
+            Error::UnstableTimeStep {
+                dt_bits,
+                bound_bits,
+            } => write!(
                 f,
                 "time step {} T exceeds the stability bound {} T",
                 crate::units::Ratio::from_bits(dt_bits),
@@ -89,7 +99,11 @@ impl fmt::Display for Error {
             Error::InvalidParameter { name, allowed } => {
                 write!(f, "invalid parameter {name}: allowed {allowed}")
             }
-            Error::BlowUp { particle, speed_bits, limit_bits } => write!(
+            Error::BlowUp {
+                particle,
+                speed_bits,
+                limit_bits,
+            } => write!(
                 f,
                 "blow-up: particle {particle} speed {} exceeds the limit {} d_min/T",
                 crate::units::Speed::from_bits(speed_bits),
@@ -99,7 +113,10 @@ impl fmt::Display for Error {
                 if j == usize::MAX {
                     write!(f, "particle {i} overlaps a wall by more than its radius")
                 } else {
-                    write!(f, "particles {i} and {j} overlap by more than half their radii sum")
+                    write!(
+                        f,
+                        "particles {i} and {j} overlap by more than half their radii sum"
+                    )
                 }
             }
         }

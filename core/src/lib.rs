@@ -24,6 +24,7 @@ extern crate std;
 
 pub mod classes;
 pub mod contacts;
+pub mod drift;
 pub mod error;
 pub mod hash;
 pub mod model;

@@ -1,7 +1,7 @@
 //! The immutable description of a scene and the per-class tables derived from it once.
 
 use crate::error::Error;
-use crate::units::{Force, Length, Ratio, KICK_FRAC, LENGTH_FRAC, SPEED_FRAC};
+use crate::units::{Force, Length, Ratio, KICK_FRAC, LENGTH_FRAC, RATIO_FRAC, SPEED_FRAC};
 
 /// Most size classes a model can hold.
 pub const MAX_CLASSES: usize = 16;
@@ -42,14 +42,16 @@ pub struct ModelSpec<'a> {
 pub struct Model {
     pub(crate) n_classes: usize,
     pub(crate) radius: [i64; MAX_CLASSES],
-    /// `(R_i + R_j)^2`, raw Q.64.
+    /// `(R_i + R_j)^2`, raw, twice the Length fraction.
     pub(crate) contact2: [[u128; MAX_CLASSES]; MAX_CLASSES],
     /// `1/S` and `1/2S` of each class pair, for the overlap series.
     pub(crate) pair_inverse: [[crate::overlap::PairInverse; MAX_CLASSES]; MAX_CLASSES],
-    /// `(R_i + R_j + skin)^2`, raw Q.64.
+    /// `(R_i + R_j + skin)^2`, raw, twice the Length fraction.
     pub(crate) cutoff2: [[u128; MAX_CLASSES]; MAX_CLASSES],
     /// `dt / m`, raw Q.60.
     pub(crate) kick: [i64; MAX_CLASSES],
+    /// Class masses, raw Q32.32.
+    pub(crate) mass: [i64; MAX_CLASSES],
     /// `c_ij dt / m_eff` for a pair of classes, raw Q32.32.
     pub(crate) damp_pair: [[i64; MAX_CLASSES]; MAX_CLASSES],
     /// `c dt / m` against the immovable bottom wall.
@@ -68,7 +70,7 @@ pub struct Model {
     pub(crate) dt: i64,
     pub(crate) box_len: [i64; 2],
     pub(crate) skin: i64,
-    /// `(skin / 2)^2`, raw Q.64.
+    /// `(skin / 2)^2`, raw, twice the Length fraction.
     pub(crate) half_skin2: u128,
     /// Largest speed component the step resolves, raw Q.48.
     pub(crate) speed_limit: i64,
@@ -86,7 +88,10 @@ fn invalid(name: &'static str, allowed: &'static str) -> Error {
 }
 
 fn overflow(quantity: &'static str) -> Error {
-    Error::Overflow { quantity, particle: usize::MAX }
+    Error::Overflow {
+        quantity,
+        particle: usize::MAX,
+    }
 }
 
 /// `(a << shift) / b` for positive raw values, checked into `i64`.
@@ -113,7 +118,11 @@ impl Model {
         if spec.radii.iter().any(|r| *r <= 0) {
             return Err(invalid("radius", "> 0"));
         }
-        if spec.radii.iter().any(|r| r.to_bits() > 1i64 << (LENGTH_FRAC + 12)) {
+        if spec
+            .radii
+            .iter()
+            .any(|r| r.to_bits() > 1i64 << (LENGTH_FRAC + 12))
+        {
             return Err(invalid("radius", "at most 4096 d_min"));
         }
         if spec.masses.iter().any(|m| *m <= 0) {
@@ -152,6 +161,7 @@ impl Model {
             cutoff2: [[0; MAX_CLASSES]; MAX_CLASSES],
             pair_inverse: [[crate::overlap::PairInverse::default(); MAX_CLASSES]; MAX_CLASSES],
             kick: [0; MAX_CLASSES],
+            mass: [0; MAX_CLASSES],
             damp_pair: [[0; MAX_CLASSES]; MAX_CLASSES],
             damp_bottom: [0; MAX_CLASSES],
             damp_top: [0; MAX_CLASSES],
@@ -186,16 +196,16 @@ impl Model {
                 return c;
             }
             // 2 ζ sqrt(m_eff) with k_n = 1, Q32.32.
-            let root = ((m_eff.max(0) as u128) << LENGTH_FRAC).isqrt() as i128;
-            let capped = (2 * cap as i128 * root) >> LENGTH_FRAC;
+            let root = ((m_eff.max(0) as u128) << RATIO_FRAC).isqrt() as i128;
+            let capped = (2 * cap as i128 * root) >> RATIO_FRAC;
             (c as i128).min(capped) as i64
         };
         let m_eff = |a: i64, b: i64| -> i128 { (a as i128 * b as i128) / (a as i128 + b as i128) };
         let term = |coef: i64, masses: &[i64]| -> Result<i64, Error> {
-            let cdt = (coef as i128 * dt as i128) >> LENGTH_FRAC;
+            let cdt = (coef as i128 * dt as i128) >> RATIO_FRAC;
             let mut sum = 0i128;
             for &mass in masses {
-                sum += (cdt << LENGTH_FRAC) / mass as i128;
+                sum += (cdt << RATIO_FRAC) / mass as i128;
             }
             i64::try_from(sum).map_err(|_| overflow("c dt / m_eff"))
         };
@@ -203,6 +213,7 @@ impl Model {
             let ma = mass.to_bits();
             m.radius[a] = r.to_bits();
             m.kick[a] = ratio_bits(dt, ma, KICK_FRAC, "dt / m")?;
+            m.mass[a] = ma;
             m.coef_bottom[a] = coef(ma as i128);
             m.damp_bottom[a] = term(m.coef_bottom[a], &[ma])?;
             m.coef_top[a] = coef(m_eff(ma, wall_m));
@@ -226,10 +237,12 @@ impl Model {
 
         // Speed limit: a step may move a particle at most d_min/4 (so collisions are resolved),
         // and the dashpot force of a contact must stay far inside the Force range.
-        let quarter_over_dt = ratio_bits(1i64 << (LENGTH_FRAC - 2), dt, SPEED_FRAC, "1/dt")?;
+        let quarter_over_dt = ratio_bits(1i64 << (RATIO_FRAC - 2), dt, SPEED_FRAC, "1/dt")?;
         let mut limit = quarter_over_dt.min(1i64 << (SPEED_FRAC + 14));
         if c > 0 {
-            limit = limit.min(ratio_bits(1i64 << (LENGTH_FRAC + 20), c, SPEED_FRAC, "1/c")?);
+            // 2^20 / c, computed wide: a tiny c gives no bound at all.
+            let q = ((1i128 << (RATIO_FRAC + 20)) << SPEED_FRAC) / c as i128;
+            limit = limit.min(q.min(i64::MAX as i128) as i64);
         }
         m.speed_limit = limit;
 
@@ -291,7 +304,10 @@ impl Model {
 
     /// Box side lengths along x and y.
     pub fn box_len(&self) -> [Length; 2] {
-        [Length::from_bits(self.box_len[0]), Length::from_bits(self.box_len[1])]
+        [
+            Length::from_bits(self.box_len[0]),
+            Length::from_bits(self.box_len[1]),
+        ]
     }
 
     /// The time step.
@@ -347,12 +363,13 @@ pub fn stable_dt_bound(spec: &ModelSpec<'_>) -> Result<Ratio, Error> {
         .ok_or_else(|| invalid("mass", "> 0"))?;
     let particle = isqrt_ratio((m_min.to_bits() as i128) / BOUND_CONTACTS as i128 * 2);
     // Wall: dt_max = 2 / sqrt(n_w (1/M + 1/sqrt(M))).
-    let area = (spec.box_x.to_bits() as i128 * spec.box_y.to_bits() as i128) >> LENGTH_FRAC;
+    let area = (spec.box_x.to_bits() as i128 * spec.box_y.to_bits() as i128)
+        >> (2 * LENGTH_FRAC - RATIO_FRAC);
     let n_w = area * 1155 / 1000; // Q32.32
     let mass = spec.wall_mass.to_bits().max(1) as i128;
     let sqrt_m = isqrt_ratio(mass).to_bits().max(1) as i128;
     let inv = ((1i128 << 64) / mass) + ((1i128 << 64) / sqrt_m); // Q32.32
-    let omega2 = (n_w * inv) >> LENGTH_FRAC; // Q32.32
+    let omega2 = (n_w * inv) >> RATIO_FRAC; // Q32.32
     let wall = if omega2 <= 0 {
         Ratio::MAX
     } else {
@@ -364,7 +381,7 @@ pub fn stable_dt_bound(spec: &ModelSpec<'_>) -> Result<Ratio, Error> {
 
 /// Square root of a non-negative Q32.32 raw value, as Q32.32 (rounded down).
 fn isqrt_ratio(raw: i128) -> Ratio {
-    let r = ((raw.max(0) as u128) << LENGTH_FRAC).isqrt();
+    let r = ((raw.max(0) as u128) << RATIO_FRAC).isqrt();
     Ratio::from_bits(i64::try_from(r).unwrap_or(i64::MAX))
 }
 
@@ -398,7 +415,9 @@ mod tests {
         assert!(bound < Ratio::from_num(0.4083));
         s.dt = Ratio::from_num(0.5);
         match Model::new(&s) {
-            Err(Error::UnstableTimeStep { bound_bits, .. }) => assert_eq!(bound_bits, bound.to_bits()),
+            Err(Error::UnstableTimeStep { bound_bits, .. }) => {
+                assert_eq!(bound_bits, bound.to_bits())
+            }
             other => panic!("expected UnstableTimeStep, got {other:?}"),
         }
     }
@@ -431,7 +450,10 @@ mod tests {
         s.damping_ratio_cap = Ratio::from_num(0.5);
         let model = Model::new(&s).unwrap();
         // ζ = c / (2 sqrt(m_eff)): m_eff(1, 1) = 0.5, m_eff(1, 8) = 8/9.
-        for (got, m_eff) in [(model.coef_pair[0][0], 0.5f64), (model.coef_pair[0][1], 8.0 / 9.0)] {
+        for (got, m_eff) in [
+            (model.coef_pair[0][0], 0.5f64),
+            (model.coef_pair[0][1], 8.0 / 9.0),
+        ] {
             let zeta = Ratio::from_bits(got).to_num::<f64>() / (2.0 * m_eff.sqrt());
             assert!((zeta - 0.5).abs() < 1e-6, "zeta {zeta}");
         }
@@ -444,6 +466,9 @@ mod tests {
         let m = [Ratio::ONE];
         let mut s = spec(&r, &m);
         s.box_x = Length::from_num(2);
-        assert!(matches!(Model::new(&s), Err(Error::InvalidParameter { name: "box", .. })));
+        assert!(matches!(
+            Model::new(&s),
+            Err(Error::InvalidParameter { name: "box", .. })
+        ));
     }
 }

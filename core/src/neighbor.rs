@@ -69,7 +69,10 @@ pub struct NeighborList<'a> {
 impl<'a> NeighborList<'a> {
     /// Wraps buffers; the first [`NeighborList::ensure`] builds the list.
     pub fn new(bufs: NeighborBuffers<'a>) -> Self {
-        NeighborList { bufs, st: ListState::default() }
+        NeighborList {
+            bufs,
+            st: ListState::default(),
+        }
     }
 
     /// Wraps buffers that already hold the list described by `st` (from [`NeighborList::state`]).
@@ -89,7 +92,10 @@ impl<'a> NeighborList<'a> {
 
     /// Number of entries of the current list.
     pub fn len(&self, particles: usize) -> usize {
-        self.bufs.list_start.get(particles).map_or(0, |&e| e as usize)
+        self.bufs
+            .list_start
+            .get(particles)
+            .map_or(0, |&e| e as usize)
     }
 
     /// Whether the list is empty.
@@ -137,7 +143,11 @@ impl<'a> NeighborList<'a> {
 
     fn check_len(buffer: Buffer, needed: usize, provided: usize) -> Result<(), Error> {
         if provided < needed {
-            Err(Error::BufferTooSmall { buffer, needed, provided })
+            Err(Error::BufferTooSmall {
+                buffer,
+                needed,
+                provided,
+            })
         } else {
             Ok(())
         }
@@ -161,7 +171,11 @@ impl<'a> NeighborList<'a> {
             Self::check_len(Buffer::Particles, need, len)?;
         }
         if classes.covers().is_some_and(|c| c < n) {
-            return Err(Error::BufferTooSmall { buffer: Buffer::Particles, needed: n, provided: classes.covers().unwrap_or(0) });
+            return Err(Error::BufferTooSmall {
+                buffer: Buffer::Particles,
+                needed: n,
+                provided: classes.covers().unwrap_or(0),
+            });
         }
         let (mut z_lo, mut z_hi) = (i64::MAX, i64::MIN);
         for x in positions {
@@ -238,7 +252,8 @@ impl<'a> NeighborList<'a> {
                     for iy in rx_iter(ry, g.n[1]) {
                         for ix in rx_iter(rx, g.n[0]) {
                             let cell = g.offset + ((iz * g.n[1] + iy) * g.n[0] + ix) as usize;
-                            let (s, e) = (b.cell_start[cell] as usize, b.cell_start[cell + 1] as usize);
+                            let (s, e) =
+                                (b.cell_start[cell] as usize, b.cell_start[cell + 1] as usize);
                             for &j in &b.cell_items[s..e] {
                                 let j = j as usize;
                                 if l == li && j <= i {
@@ -284,6 +299,10 @@ fn axis_range(x: i64, cut: i64, l: i64, n: i64) -> (i64, i64) {
 /// Iterates the wrapped cells of a range, each distinct cell once.
 #[inline(always)]
 fn rx_iter((lo, hi): (i64, i64), n: i64) -> impl Iterator<Item = i64> {
-    let (lo, hi) = if hi - lo + 1 >= n { (0, n - 1) } else { (lo, hi) };
+    let (lo, hi) = if hi - lo + 1 >= n {
+        (0, n - 1)
+    } else {
+        (lo, hi)
+    };
     (lo..=hi).map(move |k| k.rem_euclid(n))
 }

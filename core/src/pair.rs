@@ -4,7 +4,7 @@
 
 use crate::units::Length;
 
-/// `x_j - x_i` (raw Q32.32) with the minimum-image convention in x and y. Positions must lie
+/// `x_j - x_i` (raw Length bits) with the minimum-image convention in x and y. Positions must lie
 /// in `[0, L)` along the periodic axes.
 #[inline(always)]
 pub fn separation(xi: &[Length; 3], xj: &[Length; 3], box_len: [i64; 2]) -> [i64; 3] {
@@ -24,7 +24,7 @@ pub fn separation(xi: &[Length; 3], xj: &[Length; 3], box_len: [i64; 2]) -> [i64
     d
 }
 
-/// Squared length of a raw Q32.32 vector, raw Q.64.
+/// Squared length of a raw Length vector (twice the Length fraction).
 #[inline(always)]
 pub fn norm2(d: &[i64; 3]) -> u128 {
     let sq = |x: i64| (x as i128 * x as i128) as u128;

@@ -30,7 +30,9 @@ use crate::neighbor::NeighborList;
 use crate::overlap::overlap_and_inverse;
 use crate::pair::{norm2, separation, wrap};
 use crate::state::State;
-use crate::units::{mul_round, Speed, FORCE_FRAC, KICK_FRAC, LENGTH_FRAC, RECIP_FRAC, SPEED_FRAC};
+use crate::units::{
+    mul_round, Speed, FORCE_FRAC, KICK_FRAC, LENGTH_FRAC, RATIO_FRAC, RECIP_FRAC, SPEED_FRAC,
+};
 
 /// Scratch storage for a step, owned by the caller.
 #[derive(Debug)]
@@ -55,8 +57,10 @@ pub struct StepReport {
 
 const NONE: usize = usize::MAX;
 const ELASTIC_SHIFT: u32 = FORCE_FRAC - LENGTH_FRAC;
-/// Shift of `c · v` (Q32.32 · Q16.48) down to a force.
-const DASHPOT_SHIFT: u32 = LENGTH_FRAC + SPEED_FRAC - FORCE_FRAC;
+/// Shift of `c · v` (Ratio · Speed) down to a force.
+const DASHPOT_SHIFT: u32 = RATIO_FRAC + SPEED_FRAC - FORCE_FRAC;
+/// Shift of `v · dt` (Speed · Ratio) down to a length.
+const DRIFT_SHIFT: u32 = SPEED_FRAC + RATIO_FRAC - LENGTH_FRAC;
 /// Shift of `F · dt/m` (Q24.40 · Q.60) down to a speed.
 const KICK_SHIFT: u32 = FORCE_FRAC + KICK_FRAC - SPEED_FRAC;
 
@@ -86,7 +90,11 @@ pub fn step<C: ClassMap>(
         });
     }
     if model.damped() && ws.damp.len() < n {
-        return Err(Error::BufferTooSmall { buffer: Buffer::Particles, needed: n, provided: ws.damp.len() });
+        return Err(Error::BufferTooSmall {
+            buffer: Buffer::Particles,
+            needed: n,
+            provided: ws.damp.len(),
+        });
     }
     let rebuilt = ws.neighbors.ensure(model, classes, state.positions)?;
     let wall_contact_force = if model.damped() {
@@ -99,7 +107,10 @@ pub fn step<C: ClassMap>(
     } else {
         update::<C, false>(model, classes, state, ws, wall_contact_force)?;
     }
-    Ok(StepReport { rebuilt, wall_contact_force: wall_contact_force.0 })
+    Ok(StepReport {
+        rebuilt,
+        wall_contact_force: wall_contact_force.0,
+    })
 }
 
 /// Contact forces and (when `DAMPED`) dashpot sums into the workspace. Returns the contact
@@ -125,7 +136,11 @@ fn forces<C: ClassMap, const DAMPED: bool>(
         let ci = classes.class_of(i);
         let ri = model.radius[ci];
         let xi = pos[i];
-        let vi = if DAMPED { vel[i].map(|v| v.to_bits()) } else { [0; 3] };
+        let vi = if DAMPED {
+            vel[i].map(|v| v.to_bits())
+        } else {
+            [0; 3]
+        };
         let mut fi = [0i64; 3];
         let mut bi = 0i64;
         for &j in ws.neighbors.neighbors(i) {
@@ -137,7 +152,8 @@ fn forces<C: ClassMap, const DAMPED: bool>(
                 continue;
             }
             let s = ri + model.radius[cj];
-            let (delta, inv) = overlap_and_inverse(s, model.contact2[ci][cj], r2, model.pair_inverse[ci][cj]);
+            let (delta, inv) =
+                overlap_and_inverse(s, model.contact2[ci][cj], r2, model.pair_inverse[ci][cj]);
             if 2 * delta > s {
                 return Err(Error::ExcessiveOverlap { i, j });
             }
@@ -222,8 +238,8 @@ fn forces<C: ClassMap, const DAMPED: bool>(
 /// `dv / (1 + b)` with `b` the raw Q32.32 dashpot sum, rounded to nearest.
 #[inline(always)]
 fn damp_divide(dv: [i64; 3], b: i64) -> [i64; 3] {
-    let a = (1u128 << LENGTH_FRAC) + b as u128;
-    let rec = ((1u128 << (LENGTH_FRAC + RECIP_FRAC)) / a) as i64;
+    let a = (1u128 << RATIO_FRAC) + b as u128;
+    let rec = ((1u128 << (RATIO_FRAC + RECIP_FRAC)) / a) as i64;
     dv.map(|x| mul_round(x, rec, RECIP_FRAC) as i64)
 }
 
@@ -248,7 +264,11 @@ fn update<C: ClassMap, const DAMPED: bool>(
 ) -> Result<(), Error> {
     let n = state.positions.len();
     let limit = model.speed_limit;
-    let blow_up = |particle: usize, speed: i64| Error::BlowUp { particle, speed_bits: speed, limit_bits: limit };
+    let blow_up = |particle: usize, speed: i64| Error::BlowUp {
+        particle,
+        speed_bits: speed,
+        limit_bits: limit,
+    };
     for i in 0..n {
         let c = classes.class_of(i);
         let mut dv = kick(ws.forces[i], model.kick[c], i)?;
@@ -258,19 +278,29 @@ fn update<C: ClassMap, const DAMPED: bool>(
         let v = state.velocities[i];
         let mut nv = [0i64; 3];
         for k in 0..3 {
-            nv[k] = v[k].to_bits().checked_add(dv[k]).ok_or(blow_up(i, i64::MAX))?;
+            nv[k] = v[k]
+                .to_bits()
+                .checked_add(dv[k])
+                .ok_or(blow_up(i, i64::MAX))?;
             if nv[k].unsigned_abs() > limit as u64 {
                 return Err(blow_up(i, nv[k]));
             }
         }
         ws.forces[i] = nv;
     }
-    let load = wall_f.checked_sub(model.wall_load).ok_or(overflow("wall force", NONE))?;
+    let load = wall_f
+        .checked_sub(model.wall_load)
+        .ok_or(overflow("wall force", NONE))?;
     let mut dvw = kick([0, 0, load], model.wall_kick, NONE)?;
     if DAMPED {
         dvw = damp_divide(dvw, wall_b);
     }
-    let vw = state.wall.vz.to_bits().checked_add(dvw[2]).ok_or(blow_up(NONE, i64::MAX))?;
+    let vw = state
+        .wall
+        .vz
+        .to_bits()
+        .checked_add(dvw[2])
+        .ok_or(blow_up(NONE, i64::MAX))?;
     if vw.unsigned_abs() > limit as u64 {
         return Err(blow_up(NONE, vw));
     }
@@ -281,7 +311,7 @@ fn update<C: ClassMap, const DAMPED: bool>(
         let x = &mut state.positions[i];
         for k in 0..3 {
             state.velocities[i][k] = Speed::from_bits(nv[k]);
-            let moved = mul_round(nv[k], dt, SPEED_FRAC) as i64;
+            let moved = mul_round(nv[k], dt, DRIFT_SHIFT) as i64;
             let mut xk = x[k].to_bits() + moved;
             if k < 2 {
                 xk = wrap(xk, model.box_len[k]);
@@ -292,6 +322,8 @@ fn update<C: ClassMap, const DAMPED: bool>(
         ws.neighbors.track(model, i, &xi);
     }
     state.wall.vz = Speed::from_bits(vw);
-    state.wall.z = crate::units::Length::from_bits(state.wall.z.to_bits() + mul_round(vw, dt, SPEED_FRAC) as i64);
+    state.wall.z = crate::units::Length::from_bits(
+        state.wall.z.to_bits() + mul_round(vw, dt, DRIFT_SHIFT) as i64,
+    );
     Ok(())
 }

@@ -2,18 +2,22 @@
 //!
 //! | quantity | type | unit | resolution | range |
 //! |---|---|---|---|---|
-//! | position, radius, overlap | [`Length`] = Q32.32 | `d_min` | 2.3e-10 | ±2.1e9 |
+//! | position, radius, overlap | [`Length`] = Q24.40 | `d_min` | 9.1e-13 | ±8.4e6 |
 //! | velocity | [`Speed`] = Q16.48 | `d_min / T` | 3.6e-15 | ±32768 |
 //! | force | [`Force`] = Q24.40 | `k_n d_min` | 9.1e-13 | ±8.4e6 |
 //! | mass, time, damping, ratios | [`Ratio`] = Q32.32 | `m_min`, `T`, `sqrt(k_n m_min)` | 2.3e-10 | ±2.1e9 |
+//!
+//! Positions carry 40 fractional bits so that the slow creep of a heavily damped contact
+//! (speeds ~1e-10 d_min/T, i.e. ~1e-12 d_min per step) still moves particles: with 32 bits
+//! such a displacement rounds to zero every step and the packing freezes out of balance.
 //!
 //! Products are formed in `i128` and rounded to nearest (ties towards +∞) when narrowed;
 //! plain truncation would bias every product downwards and make slow drifts.
 
 use fixed::types::{I16F48, I24F40, I32F32};
 
-/// A length (position, radius, overlap) in units of the smallest diameter, Q32.32.
-pub type Length = I32F32;
+/// A length (position, radius, overlap) in units of the smallest diameter, Q24.40.
+pub type Length = I24F40;
 /// A velocity in units of `d_min / T`, Q16.48.
 pub type Speed = I16F48;
 /// A force in units of `k_n d_min`, Q24.40.
@@ -21,8 +25,10 @@ pub type Force = I24F40;
 /// A mass (`m_min`), time (`T`), damping (`sqrt(k_n m_min)`) or pure ratio, Q32.32.
 pub type Ratio = I32F32;
 
-/// Fractional bits of [`Length`] and [`Ratio`].
-pub const LENGTH_FRAC: u32 = 32;
+/// Fractional bits of [`Length`].
+pub const LENGTH_FRAC: u32 = 40;
+/// Fractional bits of [`Ratio`].
+pub const RATIO_FRAC: u32 = 32;
 /// Fractional bits of [`Speed`].
 pub const SPEED_FRAC: u32 = 48;
 /// Fractional bits of [`Force`].

@@ -98,7 +98,9 @@ impl Structure {
     /// Fraction of all particles with exactly `c` contacts.
     pub fn pc(&self, c: usize) -> f64 {
         let n: usize = self.pc_counts.iter().sum();
-        self.pc_counts.get(c).map_or(0.0, |&k| k as f64 / n.max(1) as f64)
+        self.pc_counts
+            .get(c)
+            .map_or(0.0, |&k| k as f64 / n.max(1) as f64)
     }
 }
 
@@ -126,7 +128,11 @@ pub fn analyse(cell: &Cell<'_>, links: &[Link], margin: f64) -> Structure {
     let total: f64 = cell.diameter.iter().map(|&d| vol(d)).sum();
     let (lo, hi) = (margin, cell.height - margin);
     let bulk: f64 = if hi > lo {
-        cell.z.iter().zip(cell.diameter).map(|(&z, &d)| slab_volume(z, d / 2.0, lo, hi)).sum::<f64>()
+        cell.z
+            .iter()
+            .zip(cell.diameter)
+            .map(|(&z, &d)| slab_volume(z, d / 2.0, lo, hi))
+            .sum::<f64>()
             / (cell.area * (hi - lo))
     } else {
         f64::NAN
@@ -135,11 +141,17 @@ pub fn analyse(cell: &Cell<'_>, links: &[Link], margin: f64) -> Structure {
     let (removed, c_stable) = remove_rattlers(n, links);
     let kept = removed.iter().filter(|r| !**r).count();
     let z_mech = if kept > 0 {
-        (0..n).filter(|&i| !removed[i]).map(|i| c_stable[i]).sum::<usize>() as f64 / kept as f64
+        (0..n)
+            .filter(|&i| !removed[i])
+            .map(|i| c_stable[i])
+            .sum::<usize>() as f64
+            / kept as f64
     } else {
         0.0
     };
-    let inside: Vec<usize> = (0..n).filter(|&i| cell.z[i] >= lo && cell.z[i] <= hi).collect();
+    let inside: Vec<usize> = (0..n)
+        .filter(|&i| cell.z[i] >= lo && cell.z[i] <= hi)
+        .collect();
     let z_bulk = inside.iter().map(|&i| c[i]).sum::<usize>() as f64 / inside.len().max(1) as f64;
     let cmax = c.iter().copied().max().unwrap_or(0).max(12);
     let mut pc_counts = vec![0; cmax + 1];
@@ -180,7 +192,11 @@ mod tests {
         // Particle 0 has 4 contacts, but one of them is particle 1, which has 3 (a rattler).
         // Removing 1 leaves 0 with 3: a single pass would keep 0, iteration removes it.
         // Particles 2..=4 and the walls hold 0; 5, 6 hold 1.
-        let mut links = vec![Link { i: 0, j: Some(1) }, Link { i: 1, j: Some(5) }, Link { i: 1, j: Some(6) }];
+        let mut links = vec![
+            Link { i: 0, j: Some(1) },
+            Link { i: 1, j: Some(5) },
+            Link { i: 1, j: Some(6) },
+        ];
         links.extend([2, 3, 4].map(|j| Link { i: 0, j: Some(j) }));
         // hmm: 0 now has 4 contacts (1,2,3,4); make 2..4 stable with four wall-like contacts each
         for k in [2, 3, 4, 5, 6] {
@@ -190,7 +206,10 @@ mod tests {
         }
         let (removed, _) = remove_rattlers(7, &links);
         let single_pass: Vec<bool> = contact_numbers(7, &links).iter().map(|&c| c < 4).collect();
-        assert_eq!(single_pass, vec![false, true, false, false, false, false, false]);
+        assert_eq!(
+            single_pass,
+            vec![false, true, false, false, false, false, false]
+        );
         assert_eq!(removed, vec![true, true, false, false, false, false, false]);
     }
 }

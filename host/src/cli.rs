@@ -9,7 +9,12 @@ use std::path::PathBuf;
 
 /// polypack: jammed packings of frictionless polydisperse spheres, bit-reproducible.
 #[derive(Debug, Parser)]
-#[command(name = "host", version, about, after_help = "Examples:\n  host sweep --alpha 1..5 --particles 3000 --force --out out/quick\n  host sweep --alpha 1..5 --seeds 1..3 --out results/paper\n  host run --alpha 3 --particles 5000 --out out/a3\n  host table1")]
+#[command(
+    name = "host",
+    version,
+    about,
+    after_help = "Examples:\n  host sweep --alpha 1..5 --particles 3000 --force --out out/quick\n  host sweep --alpha 1..5 --seeds 1..3 --out results/paper\n  host run --alpha 3 --particles 5000 --out out/a3\n  host table1"
+)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
@@ -127,7 +132,9 @@ impl Common {
                 damping: self.cn,
                 density: self.density,
                 stress: self.sigma,
-                d_max: self.d_max.unwrap_or_else(|| scene::default_d_max(self.kn, self.sigma)),
+                d_max: self
+                    .d_max
+                    .unwrap_or_else(|| scene::default_d_max(self.kn, self.sigma)),
             },
             numerics: Numerics {
                 dt_factor: self.dt_factor,

@@ -31,10 +31,21 @@ impl RunConfig {
         let p = &self.physics;
         let n = &self.numerics;
         let st = &self.stop;
-        let _ = writeln!(s, "# polypack resolved configuration (rerun: host run --config this-file)");
+        let _ = writeln!(
+            s,
+            "# polypack resolved configuration (rerun: host run --config this-file)"
+        );
         let _ = writeln!(s, "version = \"{}\"", env!("CARGO_PKG_VERSION"));
-        let _ = writeln!(s, "alpha = {:?}\nparticles = {}\nseed = {}", self.alpha, self.particles, self.seed);
-        let _ = writeln!(s, "\n[physics]\nkn = {:?}\ncn = {:?}\ndensity = {:?}\nsigma = {:?}\nd_max = {:?}", p.stiffness, p.damping, p.density, p.stress, p.d_max);
+        let _ = writeln!(
+            s,
+            "alpha = {:?}\nparticles = {}\nseed = {}",
+            self.alpha, self.particles, self.seed
+        );
+        let _ = writeln!(
+            s,
+            "\n[physics]\nkn = {:?}\ncn = {:?}\ndensity = {:?}\nsigma = {:?}\nd_max = {:?}",
+            p.stiffness, p.damping, p.density, p.stress, p.d_max
+        );
         let _ = writeln!(
             s,
             "\n[numerics]\ndt_factor = {:?}\nskin = {:?}\nwall_mass_ratio = {:?}\ngas_fraction = {:?}\ndamping_ratio_cap = {:?}",

@@ -1,15 +1,15 @@
 //! polypack host: configuration, initial packing, the compaction protocol, packing analysis,
 //! output files and the α sweep, around the deterministic `polypack-core` engine.
 
-pub mod placement;
-pub mod scene;
-pub mod sim;
-pub mod packing;
 pub mod analysis;
 pub mod atomic;
+pub mod cli;
 pub mod config;
+pub mod packing;
+pub mod placement;
 pub mod protocol;
 pub mod report;
+pub mod scene;
+pub mod sim;
 pub mod spec;
 pub mod sweep;
-pub mod cli;

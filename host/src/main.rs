@@ -2,7 +2,9 @@
 
 use clap::Parser;
 use polypack_host::cli::{Cli, Command};
-use polypack_host::scene::{class_diameters, min_class_counts, np_min, InputError, CLASSES, MIN_PER_CLASS};
+use polypack_host::scene::{
+    class_diameters, min_class_counts, np_min, InputError, CLASSES, MIN_PER_CLASS,
+};
 use polypack_host::spec;
 use polypack_host::sweep::{Sweep, SweepError};
 use std::process::ExitCode;
@@ -21,11 +23,27 @@ fn main() -> ExitCode {
             }
             Ok(())
         }
-        Command::Run { alpha, seed, common } => {
+        Command::Run {
+            alpha,
+            seed,
+            common,
+        } => {
             let jobs = vec![common.config(alpha, seed)];
-            run(Sweep { jobs, out: common.out.clone(), force: common.force, quiet: common.quiet }, common.threads)
+            run(
+                Sweep {
+                    jobs,
+                    out: common.out.clone(),
+                    force: common.force,
+                    quiet: common.quiet,
+                },
+                common.threads,
+            )
         }
-        Command::Sweep { alpha, seeds, common } => (|| {
+        Command::Sweep {
+            alpha,
+            seeds,
+            common,
+        } => (|| {
             let alphas = spec::alphas(&alpha)?;
             let seeds = spec::seeds(&seeds)?;
             let mut jobs = Vec::new();
@@ -34,7 +52,12 @@ fn main() -> ExitCode {
                     jobs.push(common.config(a, s));
                 }
             }
-            Ok(Sweep { jobs, out: common.out.clone(), force: common.force, quiet: common.quiet })
+            Ok(Sweep {
+                jobs,
+                out: common.out.clone(),
+                force: common.force,
+                quiet: common.quiet,
+            })
         })()
         .map_err(SweepError::Input)
         .and_then(|s| run(s, common.threads)),
@@ -54,7 +77,9 @@ fn main() -> ExitCode {
 
 fn run(sweep: Sweep, threads: usize) -> Result<(), SweepError> {
     if threads == 0 {
-        return Err(SweepError::Input(InputError("--threads = 0 is not allowed: must be at least 1".into())));
+        return Err(SweepError::Input(InputError(
+            "--threads = 0 is not allowed: must be at least 1".into(),
+        )));
     }
     let rows = sweep.run_parallel(threads)?;
     println!("{}", polypack_host::report::SUMMARY_HEADER.join(","));

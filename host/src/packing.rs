@@ -25,7 +25,13 @@ pub struct Numerics {
 
 impl Default for Numerics {
     fn default() -> Self {
-        Numerics { dt_factor: 1.0 / 50.0, skin: 0.15, wall_mass_ratio: 0.1, gas_fraction: placement::GAS_FRACTION, damping_ratio_cap: 0.0 }
+        Numerics {
+            dt_factor: 1.0 / 50.0,
+            skin: 0.15,
+            wall_mass_ratio: 0.1,
+            gas_fraction: placement::GAS_FRACTION,
+            damping_ratio_cap: 0.0,
+        }
     }
 }
 
@@ -46,7 +52,9 @@ impl Numerics {
         }
         for (name, v, lo, hi) in checks {
             if !(v.is_finite() && v > lo && v <= hi) {
-                return Err(InputError(format!("{name} = {v} is not allowed: must be in ({lo}, {hi}]")));
+                return Err(InputError(format!(
+                    "{name} = {v} is not allowed: must be in ({lo}, {hi}]"
+                )));
             }
         }
         Ok(())
@@ -105,7 +113,9 @@ impl Packing {
 /// Checks the particle number against Table 1 (`force` overrides).
 pub fn check_particles(alpha: f64, n: usize, force: bool) -> Result<(), InputError> {
     if n == 0 {
-        return Err(InputError("--particles = 0 is not allowed: must be at least 1".into()));
+        return Err(InputError(
+            "--particles = 0 is not allowed: must be at least 1".into(),
+        ));
     }
     if let Some(min) = np_min(alpha) {
         if n < min && !force {
@@ -118,12 +128,19 @@ pub fn check_particles(alpha: f64, n: usize, force: bool) -> Result<(), InputErr
 }
 
 fn fixed<T: fixed::traits::Fixed>(name: &str, v: f64) -> Result<T, InputError> {
-    T::checked_from_num(v).ok_or_else(|| InputError(format!("{name} = {v} is out of the fixed-point range")))
+    T::checked_from_num(v)
+        .ok_or_else(|| InputError(format!("{name} = {v} is out of the fixed-point range")))
 }
 
 /// Builds the packing: classes, box (x-y side chosen so the final packing is about cubic),
 /// the core model and a random gas at `gas_fraction`.
-pub fn setup(physics: &Physics, alpha: f64, n: usize, seed: u64, num: &Numerics) -> Result<Packing, InputError> {
+pub fn setup(
+    physics: &Physics,
+    alpha: f64,
+    n: usize,
+    seed: u64,
+    num: &Numerics,
+) -> Result<Packing, InputError> {
     validate_alpha(alpha)?;
     physics.validate()?;
     num.validate()?;
@@ -131,7 +148,11 @@ pub fn setup(physics: &Physics, alpha: f64, n: usize, seed: u64, num: &Numerics)
     let counts = class_counts(alpha, n);
     let d = &reduced.diameters;
     let masses: Vec<f64> = d.iter().map(|d| d * d * d).collect();
-    let vol: f64 = counts.iter().zip(d).map(|(c, d)| *c as f64 * std::f64::consts::PI / 6.0 * d * d * d).sum();
+    let vol: f64 = counts
+        .iter()
+        .zip(d)
+        .map(|(c, d)| *c as f64 * std::f64::consts::PI / 6.0 * d * d * d)
+        .sum();
     let total_mass: f64 = counts.iter().zip(&masses).map(|(c, m)| *c as f64 * m).sum();
     let d_max = d.iter().copied().fold(1.0, f64::max);
     let min_side = 2.0 * (d_max + num.skin) * 1.001;
@@ -140,8 +161,14 @@ pub fn setup(physics: &Physics, alpha: f64, n: usize, seed: u64, num: &Numerics)
     let dt = num.dt_factor * reduced.contact_time();
     let wall_mass = num.wall_mass_ratio * total_mass;
 
-    let radii: Vec<Length> = d.iter().map(|d| fixed("radius", d / 2.0)).collect::<Result<_, _>>()?;
-    let mass_fx: Vec<Ratio> = masses.iter().map(|m| fixed("mass", *m)).collect::<Result<_, _>>()?;
+    let radii: Vec<Length> = d
+        .iter()
+        .map(|d| fixed("radius", d / 2.0))
+        .collect::<Result<_, _>>()?;
+    let mass_fx: Vec<Ratio> = masses
+        .iter()
+        .map(|m| fixed("mass", *m))
+        .collect::<Result<_, _>>()?;
     let side_fx: Length = fixed("box side", side)?;
     let spec = ModelSpec {
         radii: &radii,
@@ -164,13 +191,20 @@ pub fn setup(physics: &Physics, alpha: f64, n: usize, seed: u64, num: &Numerics)
     for (c, &k) in counts.iter().enumerate() {
         classes.extend(std::iter::repeat_n(c as u8, k));
     }
-    let radius_bits: Vec<i64> = classes.iter().map(|&c| radii[c as usize].to_bits()).collect();
+    let radius_bits: Vec<i64> = classes
+        .iter()
+        .map(|&c| radii[c as usize].to_bits())
+        .collect();
     let h: Length = fixed("initial height", height)?;
-    let positions = placement::place(&radius_bits, box_len, h.to_bits(), seed).map_err(InputError)?;
+    let positions =
+        placement::place(&radius_bits, box_len, h.to_bits(), seed).map_err(InputError)?;
     if counts.len() == 1 {
         classes.clear();
     }
-    let wall = TopWall { z: h, vz: polypack_core::Speed::ZERO };
+    let wall = TopWall {
+        z: h,
+        vz: polypack_core::Speed::ZERO,
+    };
     Ok(Packing {
         sim: Simulation::new(model, classes, positions, wall),
         alpha,

@@ -36,7 +36,11 @@ pub fn place(
     let n = radii.len();
     let r_max = radii.iter().copied().max().unwrap_or(1);
     let cell = 2 * r_max;
-    let dims = [(box_len[0] / cell).max(1), (box_len[1] / cell).max(1), (height / cell).max(1)];
+    let dims = [
+        (box_len[0] / cell).max(1),
+        (box_len[1] / cell).max(1),
+        (height / cell).max(1),
+    ];
     let ncell = (dims[0] * dims[1] * dims[2]) as usize;
     let mut heads = vec![u32::MAX; ncell];
     let mut next = vec![u32::MAX; n];
@@ -51,7 +55,10 @@ pub fn place(
     for &i in &order {
         let r = radii[i];
         if 2 * r >= height {
-            return Err(format!("a particle of diameter {} d_min does not fit in the initial height", Length::from_bits(2 * r)));
+            return Err(format!(
+                "a particle of diameter {} d_min does not fit in the initial height",
+                Length::from_bits(2 * r)
+            ));
         }
         let mut placed = false;
         for _ in 0..MAX_TRIES {
@@ -60,7 +67,11 @@ pub fn place(
                 Length::from_bits(uniform(&mut rng, 0, box_len[1])),
                 Length::from_bits(uniform(&mut rng, r, height - r)),
             ];
-            let c = [coord(x[0].to_bits(), 0), coord(x[1].to_bits(), 1), coord(x[2].to_bits(), 2)];
+            let c = [
+                coord(x[0].to_bits(), 0),
+                coord(x[1].to_bits(), 1),
+                coord(x[2].to_bits(), 2),
+            ];
             let mut free = true;
             'scan: for dz in -1..=1i64 {
                 let z = c[2] + dz;
@@ -94,7 +105,9 @@ pub fn place(
             }
         }
         if !placed {
-            return Err(format!("could not place particle {i} without overlap after {MAX_TRIES} tries"));
+            return Err(format!(
+                "could not place particle {i} without overlap after {MAX_TRIES} tries"
+            ));
         }
     }
     Ok(pos)

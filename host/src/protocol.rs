@@ -26,7 +26,14 @@ pub struct StopCriterion {
 
 impl Default for StopCriterion {
     fn default() -> Self {
-        StopCriterion { check_every: 1000, ke_tol: 1e-5, phi_tol: 2e-5, net_tol: 0.002, window: 5, max_steps: 20_000_000 }
+        StopCriterion {
+            check_every: 1000,
+            ke_tol: 1e-5,
+            phi_tol: 2e-5,
+            net_tol: 0.002,
+            window: 5,
+            max_steps: 20_000_000,
+        }
     }
 }
 
@@ -34,12 +41,18 @@ impl StopCriterion {
     /// Refuses settings that could never stop or make no sense.
     pub fn validate(&self) -> Result<(), crate::scene::InputError> {
         let bad = |name: &str, v: String, allowed: &str| {
-            Err(crate::scene::InputError(format!("{name} = {v} is not allowed: must be {allowed}")))
+            Err(crate::scene::InputError(format!(
+                "{name} = {v} is not allowed: must be {allowed}"
+            )))
         };
         if self.check_every == 0 {
             return bad("--check-every", "0".into(), "at least 1");
         }
-        for (name, v) in [("--ke-tol", self.ke_tol), ("--phi-tol", self.phi_tol), ("--net-tol", self.net_tol)] {
+        for (name, v) in [
+            ("--ke-tol", self.ke_tol),
+            ("--phi-tol", self.phi_tol),
+            ("--net-tol", self.net_tol),
+        ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(name, v.to_string(), "a finite number >= 0");
             }
@@ -137,7 +150,11 @@ impl std::error::Error for RunError {}
 /// Contact number (particle + wall contacts) of every particle.
 pub fn contact_numbers(p: &mut Packing) -> Result<Vec<u16>, polypack_core::Error> {
     let c = p.sim.census()?;
-    Ok(c.pair_counts.iter().zip(&c.wall_counts).map(|(a, b)| a + u16::from(*b)).collect())
+    Ok(c.pair_counts
+        .iter()
+        .zip(&c.wall_counts)
+        .map(|(a, b)| a + u16::from(*b))
+        .collect())
 }
 
 /// `KE / (σ V)` of the current state.
@@ -163,11 +180,23 @@ pub fn compact(
         let step = p.sim.steps;
         if step >= stop.max_steps {
             let counts = contact_numbers(p).map_err(|error| RunError::Core { step, error })?;
-            return Err(RunError::NotConverged { steps: step, phi: p.phi(), ke_ratio: ke_ratio(p), changes: changes(&watch.prev_counts, &counts) });
+            return Err(RunError::NotConverged {
+                steps: step,
+                phi: p.phi(),
+                ke_ratio: ke_ratio(p),
+                changes: changes(&watch.prev_counts, &counts),
+            });
         }
         let n = stop.check_every.min(stop.max_steps - step);
-        p.sim.run(n).map_err(|error| RunError::Core { step: p.sim.steps, error })?;
-        let counts = contact_numbers(p).map_err(|error| RunError::Core { step: p.sim.steps, error })?;
+        p.sim.run(n).map_err(|error| RunError::Core {
+            step: p.sim.steps,
+            error,
+        })?;
+        p.sim.remove_horizontal_drift();
+        let counts = contact_numbers(p).map_err(|error| RunError::Core {
+            step: p.sim.steps,
+            error,
+        })?;
         let phi = p.phi();
         let ke = ke_ratio(p);
         let ch = changes(&watch.prev_counts, &counts);
@@ -203,7 +232,11 @@ fn changes(prev: &[u16], now: &[u16]) -> u64 {
     if prev.len() != now.len() {
         return now.len() as u64;
     }
-    let d: u64 = prev.iter().zip(now).map(|(a, b)| u64::from(a.abs_diff(*b))).sum();
+    let d: u64 = prev
+        .iter()
+        .zip(now)
+        .map(|(a, b)| u64::from(a.abs_diff(*b)))
+        .sum();
     d.div_ceil(2)
 }
 
@@ -214,7 +247,14 @@ pub fn checkpoint_bytes(p: &Packing, w: &Watch) -> Vec<u8> {
     let n = p.sim.len();
     let mut b = Vec::with_capacity(64 + 48 * n + 2 * n);
     b.extend_from_slice(MAGIC);
-    for x in [p.sim.steps, n as u64, p.sim.wall.z.to_bits() as u64, p.sim.wall.vz.to_bits() as u64, u64::from(w.calm), w.prev_phi.to_bits()] {
+    for x in [
+        p.sim.steps,
+        n as u64,
+        p.sim.wall.z.to_bits() as u64,
+        p.sim.wall.vz.to_bits() as u64,
+        u64::from(w.calm),
+        w.prev_phi.to_bits(),
+    ] {
         b.extend_from_slice(&x.to_le_bytes());
     }
     for x in &p.sim.positions {
@@ -245,29 +285,50 @@ pub fn restore(p: &mut Packing, bytes: &[u8]) -> Result<Watch, String> {
     if take(8)? != MAGIC {
         return Err("not a polypack checkpoint (bad magic)".into());
     }
-    let mut u = || -> Result<u64, String> { Ok(u64::from_le_bytes(take(8)?.try_into().map_err(|_| "truncated")?)) };
+    let mut u = || -> Result<u64, String> {
+        Ok(u64::from_le_bytes(
+            take(8)?.try_into().map_err(|_| "truncated")?,
+        ))
+    };
     let steps = u()?;
     let n = u()? as usize;
     if n != p.sim.len() {
-        return Err(format!("checkpoint holds {n} particles, the configuration {}", p.sim.len()));
+        return Err(format!(
+            "checkpoint holds {n} particles, the configuration {}",
+            p.sim.len()
+        ));
     }
     let wz = u()? as i64;
     let wv = u()? as i64;
     let calm = u()? as u32;
     let prev_phi = f64::from_bits(u()?);
-    let mut read_i64 = || -> Result<i64, String> { Ok(i64::from_le_bytes(take(8)?.try_into().map_err(|_| "truncated")?)) };
+    let mut read_i64 = || -> Result<i64, String> {
+        Ok(i64::from_le_bytes(
+            take(8)?.try_into().map_err(|_| "truncated")?,
+        ))
+    };
     let mut pos = Vec::with_capacity(n);
     for _ in 0..n {
-        pos.push([Length::from_bits(read_i64()?), Length::from_bits(read_i64()?), Length::from_bits(read_i64()?)]);
+        pos.push([
+            Length::from_bits(read_i64()?),
+            Length::from_bits(read_i64()?),
+            Length::from_bits(read_i64()?),
+        ]);
     }
     let mut vel = Vec::with_capacity(n);
     for _ in 0..n {
-        vel.push([Speed::from_bits(read_i64()?), Speed::from_bits(read_i64()?), Speed::from_bits(read_i64()?)]);
+        vel.push([
+            Speed::from_bits(read_i64()?),
+            Speed::from_bits(read_i64()?),
+            Speed::from_bits(read_i64()?),
+        ]);
     }
     let k = u64::from_le_bytes(take(8)?.try_into().map_err(|_| "truncated")?) as usize;
     let mut prev_counts = Vec::with_capacity(k);
     for _ in 0..k {
-        prev_counts.push(u16::from_le_bytes(take(2)?.try_into().map_err(|_| "truncated")?));
+        prev_counts.push(u16::from_le_bytes(
+            take(2)?.try_into().map_err(|_| "truncated")?,
+        ));
     }
     p.sim.positions = pos;
     p.sim.velocities = vel;
@@ -275,5 +336,9 @@ pub fn restore(p: &mut Packing, bytes: &[u8]) -> Result<Watch, String> {
     p.sim.wall.vz = Speed::from_bits(wv);
     p.sim.steps = steps;
     p.sim.invalidate();
-    Ok(Watch { calm, prev_phi, prev_counts })
+    Ok(Watch {
+        calm,
+        prev_phi,
+        prev_counts,
+    })
 }

@@ -14,9 +14,27 @@ pub const BULK_MARGIN_DMAX: f64 = 3.0;
 
 /// Header of `summary.csv` (and of each packing's `result.csv`).
 pub const SUMMARY_HEADER: &[&str] = &[
-    "alpha", "particles", "seed", "phi", "phi_bulk", "z", "z_mech", "z_bulk", "rattler_fraction", "floating_fraction",
-    "p_c3", "p_c4", "p_c5", "p_c6", "p_c7", "steps", "sim_time_s", "wall_time_s", "max_overlap_ratio",
-    "wall_force_ratio", "state_hash",
+    "alpha",
+    "particles",
+    "seed",
+    "phi",
+    "phi_bulk",
+    "z",
+    "z_mech",
+    "z_bulk",
+    "rattler_fraction",
+    "floating_fraction",
+    "p_c3",
+    "p_c4",
+    "p_c5",
+    "p_c6",
+    "p_c7",
+    "steps",
+    "sim_time_s",
+    "wall_time_s",
+    "max_overlap_ratio",
+    "wall_force_ratio",
+    "state_hash",
 ];
 
 /// A contact with everything the outputs need.
@@ -42,23 +60,49 @@ pub struct Finished {
 
 /// Analyses the packing and writes its directory (particles, contacts, snapshots, result).
 pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Finished> {
-    let census = p.sim.census().map_err(|e| io::Error::other(e.to_string()))?;
+    let census = p
+        .sim
+        .census()
+        .map_err(|e| io::Error::other(e.to_string()))?;
     let n = p.sim.len();
     let class: Vec<usize> = (0..n).map(|i| p.sim.class_of(i)).collect();
     let diameter: Vec<f64> = class.iter().map(|&c| p.diameter(c)).collect();
-    let z: Vec<f64> = p.sim.positions.iter().map(|x| x[2].to_num::<f64>()).collect();
+    let z: Vec<f64> = p
+        .sim
+        .positions
+        .iter()
+        .map(|x| x[2].to_num::<f64>())
+        .collect();
     let height = p.sim.wall.z.to_num::<f64>();
     let chains: Vec<Chain> = census
         .contacts
         .iter()
-        .map(|c| Chain { i: c.i as usize, partner: c.partner, overlap: c.overlap.to_num::<f64>() })
+        .map(|c| Chain {
+            i: c.i as usize,
+            partner: c.partner,
+            overlap: c.overlap.to_num::<f64>(),
+        })
         .collect();
     let links: Vec<Link> = chains
         .iter()
-        .map(|c| Link { i: c.i, j: if let ContactPartner::Particle(j) = c.partner { Some(j as usize) } else { None } })
+        .map(|c| Link {
+            i: c.i,
+            j: if let ContactPartner::Particle(j) = c.partner {
+                Some(j as usize)
+            } else {
+                None
+            },
+        })
         .collect();
     let d_max = p.reduced.diameters.iter().copied().fold(1.0, f64::max);
-    let cell = Cell { z: &z, diameter: &diameter, class: &class, classes: p.counts.len(), area: p.box_len[0] * p.box_len[1], height };
+    let cell = Cell {
+        z: &z,
+        diameter: &diameter,
+        class: &class,
+        classes: p.counts.len(),
+        area: p.box_len[0] * p.box_len[1],
+        height,
+    };
     let structure = analyse(&cell, &links, BULK_MARGIN_DMAX * d_max);
     let max_overlap = chains.iter().map(|c| c.overlap).fold(0.0, f64::max);
     let max_overlap_ratio = max_overlap / d_max;
@@ -91,7 +135,11 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
         format!("{hash:016x}"),
     ];
 
-    let contacts = census.pair_counts.iter().zip(&census.wall_counts).map(|(a, b)| *a as usize + *b as usize);
+    let contacts = census
+        .pair_counts
+        .iter()
+        .zip(&census.wall_counts)
+        .map(|(a, b)| *a as usize + *b as usize);
     let mut rows = Vec::with_capacity(n);
     for (i, c) in contacts.enumerate() {
         let x = &p.sim.positions[i];
@@ -109,7 +157,13 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
             c.to_string(),
         ]);
     }
-    atomic::write_csv(&dir.join("particles.csv"), &["id", "class", "d_r", "x", "y", "z", "vx", "vy", "vz", "contacts"], &rows)?;
+    atomic::write_csv(
+        &dir.join("particles.csv"),
+        &[
+            "id", "class", "d_r", "x", "y", "z", "vx", "vy", "vz", "contacts",
+        ],
+        &rows,
+    )?;
 
     // Contact forces in newtons: k_n δ, δ in d_min.
     let newtons = p.reduced.d_min * p.stiffness();
@@ -121,18 +175,44 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
                 ContactPartner::BottomWall => (-1, "bottom_wall"),
                 ContactPartner::TopWall => (-2, "top_wall"),
             };
-            vec![c.i.to_string(), j.to_string(), kind.into(), format!("{:e}", c.overlap), format!("{:e}", c.overlap * newtons)]
+            vec![
+                c.i.to_string(),
+                j.to_string(),
+                kind.into(),
+                format!("{:e}", c.overlap),
+                format!("{:e}", c.overlap * newtons),
+            ]
         })
         .collect();
-    atomic::write_csv(&dir.join("contacts.csv"), &["i", "j", "kind", "overlap", "normal_force_n"], &rows)?;
-    atomic::write(&dir.join("snapshot.xyz"), xyz(p, &diameter, &class).as_bytes())?;
-    atomic::write(&dir.join("snapshot.vtk"), vtk(p, &diameter, &class, &chains, newtons).as_bytes())?;
+    atomic::write_csv(
+        &dir.join("contacts.csv"),
+        &["i", "j", "kind", "overlap", "normal_force_n"],
+        &rows,
+    )?;
+    atomic::write(
+        &dir.join("snapshot.xyz"),
+        xyz(p, &diameter, &class).as_bytes(),
+    )?;
+    atomic::write(
+        &dir.join("snapshot.vtk"),
+        vtk(p, &diameter, &class, &chains, newtons).as_bytes(),
+    )?;
 
     let mut conn = Vec::new();
     for (c, &k) in s.pc_counts.iter().enumerate() {
-        conn.push(vec![format!("{}", p.alpha), p.seed.to_string(), c.to_string(), k.to_string(), format!("{:.6}", k as f64 / n as f64)]);
+        conn.push(vec![
+            format!("{}", p.alpha),
+            p.seed.to_string(),
+            c.to_string(),
+            k.to_string(),
+            format!("{:.6}", k as f64 / n as f64),
+        ]);
     }
-    atomic::write_csv(&dir.join("connectivity.csv"), &["alpha", "seed", "c", "count", "fraction"], &conn)?;
+    atomic::write_csv(
+        &dir.join("connectivity.csv"),
+        &["alpha", "seed", "c", "count", "fraction"],
+        &conn,
+    )?;
     let mut by = Vec::new();
     for (cl, counts) in s.pdc_counts.iter().enumerate() {
         for (c, &k) in counts.iter().enumerate() {
@@ -147,10 +227,19 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
             ]);
         }
     }
-    atomic::write_csv(&dir.join("connectivity_by_size.csv"), &["alpha", "seed", "class", "d_r", "c", "count", "fraction"], &by)?;
+    atomic::write_csv(
+        &dir.join("connectivity_by_size.csv"),
+        &["alpha", "seed", "class", "d_r", "c", "count", "fraction"],
+        &by,
+    )?;
     // Written last: its presence marks the packing as finished.
     atomic::write_csv(&dir.join("result.csv"), SUMMARY_HEADER, &[row.clone()])?;
-    Ok(Finished { structure, row, max_overlap_ratio, hash })
+    Ok(Finished {
+        structure,
+        row,
+        max_overlap_ratio,
+        hash,
+    })
 }
 
 /// Extended XYZ (OVITO reads it): positions in `d_min`, radius, class, contacts.
@@ -168,7 +257,15 @@ fn xyz(p: &Packing, diameter: &[f64], class: &[usize]) -> String {
     );
     for i in 0..n {
         let x = &p.sim.positions[i];
-        let _ = writeln!(s, "P {} {} {} {} {}", x[0], x[1], x[2], diameter[i] / 2.0, class[i]);
+        let _ = writeln!(
+            s,
+            "P {} {} {} {} {}",
+            x[0],
+            x[1],
+            x[2],
+            diameter[i] / 2.0,
+            class[i]
+        );
     }
     s
 }
@@ -177,7 +274,12 @@ fn xyz(p: &Packing, diameter: &[f64], class: &[usize]) -> String {
 /// chains as lines between centres (to the periodic image across a seam) with the force.
 fn vtk(p: &Packing, diameter: &[f64], class: &[usize], chains: &[Chain], newtons: f64) -> String {
     let n = p.sim.len();
-    let pos: Vec<[f64; 3]> = p.sim.positions.iter().map(|x| x.map(|c| c.to_num::<f64>())).collect();
+    let pos: Vec<[f64; 3]> = p
+        .sim
+        .positions
+        .iter()
+        .map(|x| x.map(|c| c.to_num::<f64>()))
+        .collect();
     let mut points = pos.clone();
     let mut lines = Vec::new();
     for c in chains {
@@ -193,7 +295,9 @@ fn vtk(p: &Packing, diameter: &[f64], class: &[usize], chains: &[Chain], newtons
                     end[k] += l;
                 }
             }
-            let e = if end == b { j as usize } else {
+            let e = if end == b {
+                j as usize
+            } else {
                 points.push(end);
                 points.len() - 1
             };
@@ -201,7 +305,11 @@ fn vtk(p: &Packing, diameter: &[f64], class: &[usize], chains: &[Chain], newtons
         }
     }
     let mut s = String::new();
-    let _ = writeln!(s, "# vtk DataFile Version 3.0\npolypack packing alpha {}\nASCII\nDATASET POLYDATA", p.alpha);
+    let _ = writeln!(
+        s,
+        "# vtk DataFile Version 3.0\npolypack packing alpha {}\nASCII\nDATASET POLYDATA",
+        p.alpha
+    );
     let _ = writeln!(s, "POINTS {} double", points.len());
     for x in &points {
         let _ = writeln!(s, "{} {} {}", x[0], x[1], x[2]);
@@ -214,7 +322,11 @@ fn vtk(p: &Packing, diameter: &[f64], class: &[usize], chains: &[Chain], newtons
     for (a, b, _) in &lines {
         let _ = writeln!(s, "2 {a} {b}");
     }
-    let _ = writeln!(s, "POINT_DATA {}\nSCALARS radius double 1\nLOOKUP_TABLE default", points.len());
+    let _ = writeln!(
+        s,
+        "POINT_DATA {}\nSCALARS radius double 1\nLOOKUP_TABLE default",
+        points.len()
+    );
     for k in 0..points.len() {
         let _ = writeln!(s, "{}", if k < n { diameter[k] / 2.0 } else { 0.0 });
     }
@@ -222,7 +334,11 @@ fn vtk(p: &Packing, diameter: &[f64], class: &[usize], chains: &[Chain], newtons
     for k in 0..points.len() {
         let _ = writeln!(s, "{}", if k < n { class[k] as i64 } else { -1 });
     }
-    let _ = writeln!(s, "CELL_DATA {}\nSCALARS normal_force_n double 1\nLOOKUP_TABLE default", n + lines.len());
+    let _ = writeln!(
+        s,
+        "CELL_DATA {}\nSCALARS normal_force_n double 1\nLOOKUP_TABLE default",
+        n + lines.len()
+    );
     for _ in 0..n {
         let _ = writeln!(s, "0");
     }

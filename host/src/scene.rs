@@ -32,7 +32,13 @@ impl Default for Physics {
     fn default() -> Self {
         let stiffness = 1e6;
         let stress = 2e5;
-        Physics { stiffness, damping: 1500.0, density: 2500.0, stress, d_max: default_d_max(stiffness, stress) }
+        Physics {
+            stiffness,
+            damping: 1500.0,
+            density: 2500.0,
+            stress,
+            d_max: default_d_max(stiffness, stress),
+        }
     }
 }
 
@@ -67,11 +73,16 @@ impl Physics {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(InputError(format!("{name} = {v} is not allowed: must be a finite number > 0")));
+                return Err(InputError(format!(
+                    "{name} = {v} is not allowed: must be a finite number > 0"
+                )));
             }
         }
         if !(self.damping.is_finite() && self.damping >= 0.0) {
-            return Err(InputError(format!("--cn = {} is not allowed: must be a finite number >= 0", self.damping)));
+            return Err(InputError(format!(
+                "--cn = {} is not allowed: must be a finite number >= 0",
+                self.damping
+            )));
         }
         Ok(())
     }
@@ -82,13 +93,17 @@ pub fn class_diameters(alpha: f64) -> Vec<f64> {
     if alpha == 1.0 {
         return vec![1.0];
     }
-    (0..CLASSES).map(|i| 1.0 + i as f64 * (alpha - 1.0) / (CLASSES - 1) as f64).collect()
+    (0..CLASSES)
+        .map(|i| 1.0 + i as f64 * (alpha - 1.0) / (CLASSES - 1) as f64)
+        .collect()
 }
 
 /// Checks a size ratio.
 pub fn validate_alpha(alpha: f64) -> Result<(), InputError> {
     if !(alpha.is_finite() && (1.0..=64.0).contains(&alpha)) {
-        return Err(InputError(format!("alpha = {alpha} is not allowed: must be a number in [1, 64]")));
+        return Err(InputError(format!(
+            "alpha = {alpha} is not allowed: must be a number in [1, 64]"
+        )));
     }
     Ok(())
 }
@@ -178,7 +193,10 @@ mod tests {
     #[test]
     fn table1_matches_the_paper_within_rounding() {
         // Paper: 1581, 3467, 6376, 10548. Rounding each class down in f64 gives:
-        let ours: Vec<usize> = [2.0, 3.0, 4.0, 5.0].iter().map(|&a| np_min(a).unwrap()).collect();
+        let ours: Vec<usize> = [2.0, 3.0, 4.0, 5.0]
+            .iter()
+            .map(|&a| np_min(a).unwrap())
+            .collect();
         let paper = [1581usize, 3467, 6376, 10548];
         for (o, p) in ours.iter().zip(paper) {
             assert!(o.abs_diff(p) <= 2, "ours {o} vs paper {p}");
@@ -192,7 +210,11 @@ mod tests {
             let c = class_counts(a, 25_000);
             assert_eq!(c.iter().sum::<usize>(), 25_000);
             let d = class_diameters(a);
-            let vols: Vec<f64> = c.iter().zip(&d).map(|(n, d)| *n as f64 * d * d * d).collect();
+            let vols: Vec<f64> = c
+                .iter()
+                .zip(&d)
+                .map(|(n, d)| *n as f64 * d * d * d)
+                .collect();
             let mean = vols.iter().sum::<f64>() / vols.len() as f64;
             for v in vols {
                 // largest class (fewest particles) is off by at most one particle's volume

@@ -54,7 +54,11 @@ impl Simulation {
     /// model has a single class).
     pub fn new(model: Model, classes: Vec<u8>, positions: Vec<[Length; 3]>, wall: TopWall) -> Self {
         let n = positions.len();
-        let damp = if model.damped() { vec![0; n] } else { Vec::new() };
+        let damp = if model.damped() {
+            vec![0; n]
+        } else {
+            Vec::new()
+        };
         Simulation {
             model,
             classes,
@@ -94,9 +98,16 @@ impl Simulation {
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.len().max(1) as f64;
         let b = self.classes.len()
-            + 24 * (self.positions.len() + self.velocities.len() + self.reference.len() + self.forces.len())
+            + 24 * (self.positions.len()
+                + self.velocities.len()
+                + self.reference.len()
+                + self.forces.len())
             + 8 * self.damp.len()
-            + 4 * (self.cell_start.len() + self.cell_items.len() + self.cell_of.len() + self.list_start.len() + self.list.len());
+            + 4 * (self.cell_start.len()
+                + self.cell_items.len()
+                + self.cell_of.len()
+                + self.list_start.len()
+                + self.list.len());
         b as f64 / n
     }
 
@@ -107,11 +118,19 @@ impl Simulation {
 
     fn grow(&mut self, err: &Error) -> bool {
         match *err {
-            Error::BufferTooSmall { buffer: Buffer::NeighborList, needed, .. } => {
+            Error::BufferTooSmall {
+                buffer: Buffer::NeighborList,
+                needed,
+                ..
+            } => {
                 self.list.resize(needed + needed / 4 + 64, 0);
                 true
             }
-            Error::BufferTooSmall { buffer: Buffer::GridCells, needed, .. } => {
+            Error::BufferTooSmall {
+                buffer: Buffer::GridCells,
+                needed,
+                ..
+            } => {
                 self.cell_start.resize(needed + needed / 4 + 16, 0);
                 true
             }
@@ -136,7 +155,11 @@ impl Simulation {
         let mut done = 0;
         while done < n {
             let result = {
-                let mut state = State { positions: &mut self.positions, velocities: &mut self.velocities, wall: &mut self.wall };
+                let mut state = State {
+                    positions: &mut self.positions,
+                    velocities: &mut self.velocities,
+                    wall: &mut self.wall,
+                };
                 let neighbors = NeighborList::resume(
                     NeighborBuffers {
                         cell_start: &mut self.cell_start,
@@ -148,7 +171,11 @@ impl Simulation {
                     },
                     self.list_state,
                 );
-                let mut ws = Workspace { forces: &mut self.forces, damp: &mut self.damp, neighbors };
+                let mut ws = Workspace {
+                    forces: &mut self.forces,
+                    damp: &mut self.damp,
+                    neighbors,
+                };
                 let mut r = Ok(report);
                 while done < n {
                     match polypack_core::step(&self.model, classes, &mut state, &mut ws) {
@@ -179,14 +206,23 @@ impl Simulation {
     /// Contact census of the current configuration.
     pub fn census(&mut self) -> Result<Census, Error> {
         let classes = std::mem::take(&mut self.classes);
-        let r = if classes.is_empty() { self.census_with(&Uniform) } else { self.census_with(&PerParticle(&classes)) };
+        let r = if classes.is_empty() {
+            self.census_with(&Uniform)
+        } else {
+            self.census_with(&PerParticle(&classes))
+        };
         self.classes = classes;
         r
     }
 
     fn census_with<C: ClassMap>(&mut self, classes: &C) -> Result<Census, Error> {
         let n = self.len();
-        let mut census = Census { pair_counts: vec![0; n], wall_counts: vec![0; n], contacts: vec![], totals: ContactTotals::default() };
+        let mut census = Census {
+            pair_counts: vec![0; n],
+            wall_counts: vec![0; n],
+            contacts: vec![],
+            totals: ContactTotals::default(),
+        };
         loop {
             let mut neighbors = NeighborList::resume(
                 NeighborBuffers {
@@ -232,11 +268,39 @@ impl Simulation {
                     census.totals = t;
                     return Ok(census);
                 }
-                Err(Error::BufferTooSmall { buffer: Buffer::Contacts, needed, .. }) => {
-                    census.contacts = vec![Contact { i: 0, partner: polypack_core::ContactPartner::BottomWall, overlap: Length::ZERO }; needed];
+                Err(Error::BufferTooSmall {
+                    buffer: Buffer::Contacts,
+                    needed,
+                    ..
+                }) => {
+                    census.contacts = vec![
+                        Contact {
+                            i: 0,
+                            partner: polypack_core::ContactPartner::BottomWall,
+                            overlap: Length::ZERO
+                        };
+                        needed
+                    ];
                 }
                 Err(e) => return Err(e),
             }
+        }
+    }
+
+    /// Removes a uniform horizontal drift (see [`polypack_core::drift`]).
+    pub fn remove_horizontal_drift(&mut self) {
+        if self.classes.is_empty() {
+            polypack_core::drift::remove_horizontal_drift(
+                &self.model,
+                &Uniform,
+                &mut self.velocities,
+            );
+        } else {
+            polypack_core::drift::remove_horizontal_drift(
+                &self.model,
+                &PerParticle(&self.classes),
+                &mut self.velocities,
+            );
         }
     }
 

@@ -3,13 +3,23 @@
 use crate::scene::{validate_alpha, InputError};
 
 fn number(s: &str, what: &str) -> Result<f64, InputError> {
-    s.trim().parse::<f64>().map_err(|_| InputError(format!("{what} = {s:?} is not a number")))
+    s.trim()
+        .parse::<f64>()
+        .map_err(|_| InputError(format!("{what} = {s:?} is not a number")))
 }
 
 /// Size ratios of an `--alpha` argument, each in [1, 64].
 pub fn alphas(spec: &str) -> Result<Vec<f64>, InputError> {
-    let bad = || InputError(format!("--alpha = {spec:?} is malformed: expected A, A..B, A..B:STEP or a,b,c"));
-    let out = if let Some((range, step)) = spec.split_once(':').map(|(r, s)| (r, Some(s))).or(Some((spec, None))) {
+    let bad = || {
+        InputError(format!(
+            "--alpha = {spec:?} is malformed: expected A, A..B, A..B:STEP or a,b,c"
+        ))
+    };
+    let out = if let Some((range, step)) = spec
+        .split_once(':')
+        .map(|(r, s)| (r, Some(s)))
+        .or(Some((spec, None)))
+    {
         if let Some((lo, hi)) = range.split_once("..") {
             let lo = number(lo, "--alpha start")?;
             let hi = number(hi, "--alpha end")?;
@@ -28,7 +38,9 @@ pub fn alphas(spec: &str) -> Result<Vec<f64>, InputError> {
         } else if step.is_some() {
             return Err(bad());
         } else {
-            spec.split(',').map(|s| number(s, "--alpha")).collect::<Result<Vec<f64>, _>>()?
+            spec.split(',')
+                .map(|s| number(s, "--alpha"))
+                .collect::<Result<Vec<f64>, _>>()?
         }
     } else {
         return Err(bad());
@@ -44,7 +56,11 @@ pub fn alphas(spec: &str) -> Result<Vec<f64>, InputError> {
 
 /// Seeds of a `--seeds` argument.
 pub fn seeds(spec: &str) -> Result<Vec<u64>, InputError> {
-    let bad = || InputError(format!("--seeds = {spec:?} is malformed: expected S, A..B or a,b,c (non-negative integers)"));
+    let bad = || {
+        InputError(format!(
+            "--seeds = {spec:?} is malformed: expected S, A..B or a,b,c (non-negative integers)"
+        ))
+    };
     let int = |s: &str| s.trim().parse::<u64>().map_err(|_| bad());
     if let Some((lo, hi)) = spec.split_once("..") {
         let (lo, hi) = (int(lo)?, int(hi)?);

@@ -56,7 +56,12 @@ pub fn packing_dir(out: &Path, cfg: &RunConfig, several_seeds: bool) -> PathBuf 
 
 /// Makes sure `out` exists and is writable before anything runs.
 pub fn prepare_out(out: &Path) -> Result<(), InputError> {
-    let unwritable = |e: io::Error| InputError(format!("--out = {} is not a writable directory: {e}", out.display()));
+    let unwritable = |e: io::Error| {
+        InputError(format!(
+            "--out = {} is not a writable directory: {e}",
+            out.display()
+        ))
+    };
     fs::create_dir_all(out).map_err(unwritable)?;
     let probe = out.join(".polypack-write-test");
     fs::write(&probe, b"").map_err(unwritable)?;
@@ -91,8 +96,11 @@ impl Sweep {
         let seeds: std::collections::BTreeSet<u64> = self.jobs.iter().map(|j| j.seed).collect();
         let several = seeds.len() > 1;
         let next = std::sync::atomic::AtomicUsize::new(0);
-        let results: Vec<std::sync::Mutex<Option<Result<Vec<String>, SweepError>>>> =
-            self.jobs.iter().map(|_| std::sync::Mutex::new(None)).collect();
+        let results: Vec<std::sync::Mutex<Option<Result<Vec<String>, SweepError>>>> = self
+            .jobs
+            .iter()
+            .map(|_| std::sync::Mutex::new(None))
+            .collect();
         std::thread::scope(|s| {
             for _ in 0..threads.clamp(1, self.jobs.len().max(1)) {
                 s.spawn(|| loop {
@@ -117,17 +125,37 @@ impl Sweep {
             let r = slot.into_inner().ok().flatten();
             let row = match r {
                 Some(r) => r?,
-                None => return Err(SweepError::Run(format!("alpha {} seed {}: not run (an earlier packing failed)", cfg.alpha, cfg.seed))),
+                None => {
+                    return Err(SweepError::Run(format!(
+                        "alpha {} seed {}: not run (an earlier packing failed)",
+                        cfg.alpha, cfg.seed
+                    )))
+                }
             };
             rows.push(row);
-            conn.extend(read_rows(&dir.join("connectivity.csv")).map_err(|e| SweepError::Run(e.to_string()))?);
-            by_size.extend(read_rows(&dir.join("connectivity_by_size.csv")).map_err(|e| SweepError::Run(e.to_string()))?);
+            conn.extend(
+                read_rows(&dir.join("connectivity.csv"))
+                    .map_err(|e| SweepError::Run(e.to_string()))?,
+            );
+            by_size.extend(
+                read_rows(&dir.join("connectivity_by_size.csv"))
+                    .map_err(|e| SweepError::Run(e.to_string()))?,
+            );
         }
         let io = |e: io::Error| SweepError::Run(format!("writing sweep tables: {e}"));
         atomic::write_csv(&self.out.join("summary.csv"), SUMMARY_HEADER, &rows).map_err(io)?;
-        atomic::write_csv(&self.out.join("connectivity.csv"), &["alpha", "seed", "c", "count", "fraction"], &conn).map_err(io)?;
-        atomic::write_csv(&self.out.join("connectivity_by_size.csv"), &["alpha", "seed", "class", "d_r", "c", "count", "fraction"], &by_size)
-            .map_err(io)?;
+        atomic::write_csv(
+            &self.out.join("connectivity.csv"),
+            &["alpha", "seed", "c", "count", "fraction"],
+            &conn,
+        )
+        .map_err(io)?;
+        atomic::write_csv(
+            &self.out.join("connectivity_by_size.csv"),
+            &["alpha", "seed", "class", "d_r", "c", "count", "fraction"],
+            &by_size,
+        )
+        .map_err(io)?;
         Ok(rows)
     }
 
@@ -150,41 +178,72 @@ impl Sweep {
             let rows = read_rows(&result).map_err(io)?;
             if let Some(r) = rows.into_iter().next() {
                 if !self.quiet {
-                    eprintln!("alpha {} seed {}: finished earlier, skipped", cfg.alpha, cfg.seed);
+                    eprintln!(
+                        "alpha {} seed {}: finished earlier, skipped",
+                        cfg.alpha, cfg.seed
+                    );
                 }
                 return Ok(r);
             }
         }
-        let mut p = setup(&cfg.physics, cfg.alpha, cfg.particles, cfg.seed, &cfg.numerics)?;
+        let mut p = setup(
+            &cfg.physics,
+            cfg.alpha,
+            cfg.particles,
+            cfg.seed,
+            &cfg.numerics,
+        )?;
         let mut watch = Watch::default();
         let mut wall_before = 0.0;
         if same_job && ckpt.exists() {
             let bytes = fs::read(&ckpt).map_err(io)?;
-            watch = restore(&mut p, &bytes).map_err(|e| SweepError::Run(format!("{}: {e}", ckpt.display())))?;
-            wall_before = fs::read_to_string(dir.join("wall_time.txt")).ok().and_then(|s| s.trim().parse().ok()).unwrap_or(0.0);
+            watch = restore(&mut p, &bytes)
+                .map_err(|e| SweepError::Run(format!("{}: {e}", ckpt.display())))?;
+            wall_before = fs::read_to_string(dir.join("wall_time.txt"))
+                .ok()
+                .and_then(|s| s.trim().parse().ok())
+                .unwrap_or(0.0);
             if !self.quiet {
-                eprintln!("alpha {} seed {}: resuming from step {}", cfg.alpha, cfg.seed, p.sim.steps);
+                eprintln!(
+                    "alpha {} seed {}: resuming from step {}",
+                    cfg.alpha, cfg.seed, p.sim.steps
+                );
             }
         }
         let start = Instant::now();
         let quiet = self.quiet;
         let mut save = |p: &crate::packing::Packing, w: &Watch| -> io::Result<()> {
             atomic::write(&ckpt, &checkpoint_bytes(p, w))?;
-            atomic::write(&dir.join("wall_time.txt"), format!("{}", wall_before + start.elapsed().as_secs_f64()).as_bytes())
+            atomic::write(
+                &dir.join("wall_time.txt"),
+                format!("{}", wall_before + start.elapsed().as_secs_f64()).as_bytes(),
+            )
         };
         let mut progress = |pr: &crate::protocol::Progress| {
             if !quiet {
                 eprintln!("{pr}");
             }
         };
-        compact(&mut p, &cfg.stop, &mut watch, CHECKPOINT_EVERY, &mut save, &mut progress)
-            .map_err(|e| SweepError::Run(format!("alpha {} seed {}: {e}", cfg.alpha, cfg.seed)))?;
+        compact(
+            &mut p,
+            &cfg.stop,
+            &mut watch,
+            CHECKPOINT_EVERY,
+            &mut save,
+            &mut progress,
+        )
+        .map_err(|e| SweepError::Run(format!("alpha {} seed {}: {e}", cfg.alpha, cfg.seed)))?;
         save(&p, &watch).map_err(io)?;
         let done = finish(&mut p, dir, wall_before + start.elapsed().as_secs_f64()).map_err(io)?;
         if !self.quiet {
             eprintln!(
                 "alpha {} seed {}: done in {} steps, phi {:.4} z_mech {:.3} hash {:016x}",
-                cfg.alpha, cfg.seed, p.sim.steps, done.structure.phi, done.structure.z_mech, done.hash
+                cfg.alpha,
+                cfg.seed,
+                p.sim.steps,
+                done.structure.phi,
+                done.structure.z_mech,
+                done.hash
             );
         }
         Ok(done.row)
@@ -193,7 +252,8 @@ impl Sweep {
 
 /// Data rows of a CSV file (header skipped).
 pub fn read_rows(path: &Path) -> io::Result<Vec<Vec<String>>> {
-    let mut r = csv::Reader::from_path(path).map_err(|e| io::Error::other(format!("{}: {e}", path.display())))?;
+    let mut r = csv::Reader::from_path(path)
+        .map_err(|e| io::Error::other(format!("{}: {e}", path.display())))?;
     let mut out = Vec::new();
     for rec in r.records() {
         let rec = rec.map_err(|e| io::Error::other(format!("{}: {e}", path.display())))?;

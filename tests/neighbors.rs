@@ -1,0 +1,206 @@
+//! The size-aware Verlet list finds exactly the contacts of an O(N²) brute force.
+
+use polypack_core::{
+    count_contacts, Length, Model, ModelSpec, NeighborBuffers, NeighborList, PerParticle, Ratio,
+};
+use rand_core::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// Brute-force contact pairs (i < j) with an independent minimum-image computation.
+fn brute(pos: &[[i64; 3]], radius: &[i64], box_len: [i64; 2]) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    for i in 0..pos.len() {
+        for j in i + 1..pos.len() {
+            let mut r2: i128 = 0;
+            for k in 0..3 {
+                let mut d = (pos[j][k] - pos[i][k]) as i128;
+                if k < 2 {
+                    let l = box_len[k] as i128;
+                    d = d.rem_euclid(l);
+                    if d >= l - d {
+                        d -= l;
+                    }
+                }
+                r2 += d * d;
+            }
+            let s = (radius[i] + radius[j]) as i128;
+            if r2 < s * s {
+                out.push((i, j));
+            }
+        }
+    }
+    out
+}
+
+struct Case {
+    model: Model,
+    classes: Vec<u8>,
+    pos: Vec<[Length; 3]>,
+    radius: Vec<i64>,
+}
+
+fn random_case(alpha: f64, n: usize, seed: u64, skin: f64) -> Case {
+    let nc = if alpha == 1.0 { 1 } else { 10 };
+    let radii: Vec<Length> = (0..nc)
+        .map(|i| Length::from_num(0.5 * (1.0 + i as f64 * (alpha - 1.0) / 9.0)))
+        .collect();
+    let masses = vec![Ratio::ONE; nc];
+    let side = 2.0 * (alpha + skin) + 1.0 + (n as f64).cbrt() * 0.7 * alpha.sqrt();
+    let model = Model::new(&ModelSpec {
+        radii: &radii,
+        masses: &masses,
+        box_x: Length::from_num(side),
+        box_y: Length::from_num(side * 1.13),
+        damping: Ratio::ZERO,
+        damping_ratio_cap: Ratio::ZERO,
+        dt: Ratio::from_num(0.01),
+        skin: Length::from_num(skin),
+        wall_mass: Ratio::from_num(1e3),
+        wall_load: polypack_core::Force::ZERO,
+    })
+    .expect("model");
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let [lx, ly] = model.box_len().map(|l| l.to_bits());
+    let h = Length::from_num(side).to_bits();
+    let mut classes = Vec::new();
+    let mut pos = Vec::new();
+    for k in 0..n {
+        let c = (rng.next_u64() % nc as u64) as u8;
+        let mut x = [
+            (rng.next_u64() % lx as u64) as i64,
+            (rng.next_u64() % ly as u64) as i64,
+            (rng.next_u64() % h as u64) as i64,
+        ];
+        // Every few particles sit exactly on a periodic seam or a cell boundary.
+        match k % 7 {
+            0 => x[0] = 0,
+            1 => x[1] = ly - 1,
+            2 => x[0] = lx - 1,
+            3 => x[2] = 0,
+            _ => {}
+        }
+        classes.push(c);
+        pos.push(x.map(Length::from_bits));
+    }
+    let radius = classes
+        .iter()
+        .map(|&c| radii[c as usize].to_bits())
+        .collect();
+    Case {
+        model,
+        classes,
+        pos,
+        radius,
+    }
+}
+
+fn listed(case: &Case, list_pos: &[[Length; 3]], query_pos: &[[Length; 3]]) -> Vec<(usize, usize)> {
+    let n = case.pos.len();
+    let mut cell_start = vec![0u32; case.model.grid_cells_needed(Length::from_num(200)) + 8];
+    let (mut items, mut of, mut ls, mut list, mut refp) = (
+        vec![0; n],
+        vec![0; n],
+        vec![0; n + 1],
+        vec![0; 64 * n],
+        vec![[Length::ZERO; 3]; n],
+    );
+    let mut nl = NeighborList::new(NeighborBuffers {
+        cell_start: &mut cell_start,
+        cell_items: &mut items,
+        cell_of: &mut of,
+        list_start: &mut ls,
+        list: &mut list,
+        reference: &mut refp,
+    });
+    let classes = PerParticle(&case.classes);
+    nl.build(&case.model, &classes, list_pos).expect("build");
+    let mut contacts = vec![
+        polypack_core::Contact {
+            i: 0,
+            partner: polypack_core::ContactPartner::BottomWall,
+            overlap: Length::ZERO
+        };
+        64 * n
+    ];
+    let (mut pc, mut wc) = (vec![0u16; n], vec![0u8; n]);
+    count_contacts(
+        &case.model,
+        &classes,
+        query_pos,
+        Length::from_num(1e6),
+        &nl,
+        &mut pc,
+        &mut wc,
+        Some(&mut contacts),
+    )
+    .expect("census");
+    let mut out: Vec<(usize, usize)> = contacts
+        .iter()
+        .filter_map(|c| match c.partner {
+            polypack_core::ContactPartner::Particle(j) => Some((c.i as usize, j as usize)),
+            _ => None,
+        })
+        .filter(|_| true)
+        .map(|(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    let total: usize = pc.iter().map(|&k| k as usize).sum();
+    assert_eq!(
+        total,
+        2 * out.len(),
+        "per-particle counts agree with the list"
+    );
+    out.sort();
+    out
+}
+
+#[test]
+fn grid_contacts_equal_brute_force_for_alpha_1_5_20() {
+    for (alpha, n) in [(1.0, 400), (5.0, 300), (20.0, 250)] {
+        for seed in 0..10 {
+            let case = random_case(alpha, n, seed, 0.1);
+            let raw: Vec<[i64; 3]> = case.pos.iter().map(|x| x.map(|c| c.to_bits())).collect();
+            let expect = brute(
+                &raw,
+                &case.radius,
+                case.model.box_len().map(|l| l.to_bits()),
+            );
+            let got = listed(&case, &case.pos, &case.pos);
+            assert!(!expect.is_empty());
+            assert_eq!(got, expect, "alpha {alpha} seed {seed}");
+        }
+    }
+}
+
+/// After moves shorter than half the skin, the old list still holds every contact.
+#[test]
+fn verlet_list_with_skin_survives_moves_below_half_the_skin() {
+    for (alpha, n) in [(1.0, 400), (5.0, 300), (20.0, 200)] {
+        for seed in 0..5 {
+            let skin = 0.2;
+            let case = random_case(alpha, n, 100 + seed, skin);
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+            let [lx, ly] = case.model.box_len().map(|l| l.to_bits());
+            let half = Length::from_num(skin / 2.0 / 3f64.sqrt()).to_bits() as u64;
+            let moved: Vec<[Length; 3]> = case
+                .pos
+                .iter()
+                .map(|x| {
+                    let mut y = x.map(|c| c.to_bits());
+                    for (k, c) in y.iter_mut().enumerate() {
+                        *c += (rng.next_u64() % (2 * half)) as i64 - half as i64;
+                        if k == 0 {
+                            *c = c.rem_euclid(lx);
+                        } else if k == 1 {
+                            *c = c.rem_euclid(ly);
+                        }
+                    }
+                    y.map(Length::from_bits)
+                })
+                .collect();
+            let raw: Vec<[i64; 3]> = moved.iter().map(|x| x.map(|c| c.to_bits())).collect();
+            let expect = brute(&raw, &case.radius, [lx, ly]);
+            let got = listed(&case, &case.pos, &moved);
+            assert_eq!(got, expect, "alpha {alpha} seed {seed}");
+        }
+    }
+}

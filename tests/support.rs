@@ -1,0 +1,79 @@
+//! Small scenes built by hand.
+
+use polypack_core::{Force, Length, Model, ModelSpec, Ratio, Speed, TopWall};
+use polypack_host::sim::Simulation;
+
+/// A scene of equal classes `radii`/`masses` in a cubic-ish box, walls at 0 and `height`.
+pub struct Scene {
+    pub radii: Vec<f64>,
+    pub masses: Vec<f64>,
+    pub side: f64,
+    pub damping: f64,
+    pub dt: f64,
+    pub skin: f64,
+    pub wall_mass: f64,
+    pub load: f64,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Scene {
+            radii: vec![0.5],
+            masses: vec![1.0],
+            side: 10.0,
+            damping: 0.0,
+            dt: 0.01,
+            skin: 0.1,
+            wall_mass: 1.0,
+            load: 0.0,
+        }
+    }
+}
+
+impl Scene {
+    pub fn model(&self) -> Model {
+        let radii: Vec<Length> = self.radii.iter().map(|&r| Length::from_num(r)).collect();
+        let masses: Vec<Ratio> = self.masses.iter().map(|&m| Ratio::from_num(m)).collect();
+        Model::new(&ModelSpec {
+            radii: &radii,
+            masses: &masses,
+            box_x: Length::from_num(self.side),
+            box_y: Length::from_num(self.side),
+            damping: Ratio::from_num(self.damping),
+            damping_ratio_cap: Ratio::ZERO,
+            dt: Ratio::from_num(self.dt),
+            skin: Length::from_num(self.skin),
+            wall_mass: Ratio::from_num(self.wall_mass),
+            wall_load: Force::from_num(self.load),
+        })
+        .expect("valid test scene")
+    }
+
+    /// A simulation of particles at `pos` (reduced units) with velocities `vel`.
+    pub fn sim(
+        &self,
+        classes: Vec<u8>,
+        pos: &[[f64; 3]],
+        vel: &[[f64; 3]],
+        wall_z: f64,
+    ) -> Simulation {
+        let positions = pos.iter().map(|p| p.map(Length::from_num)).collect();
+        let mut s = Simulation::new(
+            self.model(),
+            classes,
+            positions,
+            TopWall {
+                z: Length::from_num(wall_z),
+                vz: Speed::ZERO,
+            },
+        );
+        for (v, w) in s.velocities.iter_mut().zip(vel) {
+            *v = w.map(Speed::from_num);
+        }
+        s
+    }
+}
+
+pub fn to_f(x: &[Length; 3]) -> [f64; 3] {
+    x.map(|c| c.to_num::<f64>())
+}

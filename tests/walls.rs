@@ -1,0 +1,64 @@
+//! Walls: a pressed sphere settles at overlap F/k_n; a compacted column carries the load.
+
+use crate::support::Scene;
+use polypack_host::packing::{setup, Numerics};
+use polypack_host::protocol::{compact, StopCriterion, Watch};
+use polypack_host::scene::Physics;
+
+/// One sphere between the walls, the top wall under load F: at rest both overlaps are F/k.
+#[test]
+fn sphere_pressed_by_the_top_wall_settles_at_f_over_k() {
+    let load = 1e-3;
+    // Critically damped sphere (c = 2 sqrt(k m)), light wall.
+    let scene = Scene {
+        damping: 2.0,
+        dt: 0.02,
+        load,
+        wall_mass: 0.5,
+        ..Scene::default()
+    };
+    let mut sim = scene.sim(vec![], &[[5.0, 5.0, 0.5]], &[[0.0; 3]], 1.0);
+    sim.run(50_000).expect("steps");
+    let z = sim.positions[0][2].to_num::<f64>();
+    let top = sim.wall.z.to_num::<f64>();
+    let bottom_overlap = 0.5 - z;
+    let top_overlap = z + 0.5 - top;
+    for (name, d) in [("bottom", bottom_overlap), ("top", top_overlap)] {
+        assert!(
+            (d - load).abs() / load < 1e-4,
+            "{name} overlap {d:e} vs F/k = {load:e}"
+        );
+    }
+}
+
+/// A small packing compacted by the protocol: the elastic forces of the particles on the top
+/// wall balance σ L_x L_y to 0.1 %.
+#[test]
+fn compacted_column_balances_the_applied_stress() {
+    let num = Numerics {
+        damping_ratio_cap: 1.0,
+        ..Numerics::default()
+    };
+    let mut p = setup(&Physics::default(), 1.0, 400, 7, &num).expect("setup");
+    let stop = StopCriterion {
+        net_tol: 0.01,
+        ..StopCriterion::default()
+    };
+    compact(
+        &mut p,
+        &stop,
+        &mut Watch::default(),
+        0,
+        &mut |_, _| Ok(()),
+        &mut |_| {},
+    )
+    .expect("compacts");
+    let census = p.sim.census().expect("census");
+    let force = census.totals.top_force_bits as f64 / 2f64.powi(40);
+    let load = p.reduced.stress * p.box_len[0] * p.box_len[1];
+    assert!(
+        (force / load - 1.0).abs() < 1e-3,
+        "wall force / load = {}",
+        force / load
+    );
+}
