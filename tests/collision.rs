@@ -60,9 +60,9 @@ fn analytic(damping: f64, m_eff: f64) -> (f64, f64) {
 
 #[test]
 fn underdamped_restitution_and_duration_match_the_analytic_solution() {
-    let m_eff = 0.5;
+    let m_eff: f64 = 0.5;
     for zeta in [0.05, 0.3] {
-        let c = 2.0 * zeta * (m_eff as f64).sqrt();
+        let c = 2.0 * zeta * m_eff.sqrt();
         let (tc, e) = analytic(c, m_eff);
         let v0 = 0.01;
         let got = collide(c, 0.002, v0);

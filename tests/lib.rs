@@ -1,6 +1,8 @@
 //! Integration tests of polypack: physics against analytic solutions, neighbour search against
 //! brute force, and the host's protocol end to end. One test binary, a module per area.
 
+mod analysis;
+mod cli;
 mod collision;
 mod neighbors;
 mod support;

@@ -52,6 +52,8 @@ pub fn state_hash(positions: &[[Length; 3]], velocities: &[[Speed; 3]], wall: &T
 }
 
 #[cfg(test)]
+// Tests compare against floating-point references computed independently of the kernels.
+#[allow(clippy::float_arithmetic)]
 mod tests {
     use super::*;
 

@@ -386,6 +386,8 @@ fn isqrt_ratio(raw: i128) -> Ratio {
 }
 
 #[cfg(test)]
+// Tests compare against floating-point references computed independently of the kernels.
+#[allow(clippy::float_arithmetic)]
 mod tests {
     use super::*;
 

@@ -76,6 +76,8 @@ pub(crate) fn overlap_and_inverse(s: i64, s2: u128, r2: u128, inv: PairInverse) 
 }
 
 #[cfg(test)]
+// Tests compare against floating-point references computed independently of the kernels.
+#[allow(clippy::float_arithmetic)]
 mod tests {
     use super::*;
 

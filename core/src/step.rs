@@ -21,6 +21,7 @@
 //!   stability condition is the undamped one, so the step bound does not depend on `c_n`;
 //! - the rest points (`v = 0`) are exactly the force-balanced static packings, as with an
 //!   explicit dashpot: the final packing does not depend on this choice, only the path does.
+//!
 //! With `c_n = 0` none of this work is done (a separate monomorphised kernel).
 
 use crate::classes::ClassMap;

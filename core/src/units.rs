@@ -52,6 +52,8 @@ pub const fn shr_round(x: i128, shift: u32) -> i128 {
 }
 
 #[cfg(test)]
+// Tests compare against floating-point references computed independently of the kernels.
+#[allow(clippy::float_arithmetic)]
 mod tests {
     use super::*;
 

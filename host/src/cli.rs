@@ -4,7 +4,12 @@ use crate::config::RunConfig;
 use crate::packing::Numerics;
 use crate::protocol::StopCriterion;
 use crate::scene::{self, Physics};
+use crate::scene::{class_diameters, min_class_counts, np_min, InputError, CLASSES, MIN_PER_CLASS};
+use crate::spec;
+use crate::sweep::{Sweep, SweepError};
 use clap::{Args, Parser, Subcommand};
+use std::ffi::OsString;
+use std::fmt::Write as _;
 use std::path::PathBuf;
 
 /// polypack: jammed packings of frictionless polydisperse spheres, bit-reproducible.
@@ -25,6 +30,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Build one packing.
+    #[command(allow_negative_numbers = true)]
     Run {
         /// Size ratio d_max / d_min (>= 1).
         #[arg(long, default_value_t = 1.0)]
@@ -37,6 +43,7 @@ pub enum Command {
         common: Common,
     },
     /// Build packings for several size ratios (and seeds): the paper's study.
+    #[command(allow_negative_numbers = true)]
     Sweep {
         /// Size ratios: A, A..B (step 1), A..B:STEP, or a,b,c.
         #[arg(long, default_value = "1..5")]
@@ -153,4 +160,136 @@ impl Common {
             },
         }
     }
+}
+
+/// What a command printed and its exit code (0 ok, 1 a run failed, 2 bad input).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Outcome {
+    /// Exit code.
+    pub code: u8,
+    /// Standard output.
+    pub stdout: String,
+    /// Standard error (progress lines go straight to stderr and are not included).
+    pub stderr: String,
+}
+
+/// Runs the command line `args` (program name first).
+pub fn execute<I, T>(args: I) -> Outcome
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let text = e.render().to_string();
+            return if code == 0 {
+                Outcome {
+                    code,
+                    stdout: text,
+                    stderr: String::new(),
+                }
+            } else {
+                Outcome {
+                    code,
+                    stdout: String::new(),
+                    stderr: text,
+                }
+            };
+        }
+    };
+    let mut stdout = String::new();
+    let result = match cli.command {
+        Command::Table1 => {
+            stdout.push_str(&table1());
+            Ok(())
+        }
+        Command::Run {
+            alpha,
+            seed,
+            common,
+        } => {
+            let jobs = vec![common.config(alpha, seed)];
+            run(
+                Sweep {
+                    jobs,
+                    out: common.out.clone(),
+                    force: common.force,
+                    quiet: common.quiet,
+                },
+                common.threads,
+                &mut stdout,
+            )
+        }
+        Command::Sweep {
+            alpha,
+            seeds,
+            common,
+        } => jobs(&alpha, &seeds, &common)
+            .map_err(SweepError::Input)
+            .and_then(|s| run(s, common.threads, &mut stdout)),
+    };
+    match result {
+        Ok(()) => Outcome {
+            code: 0,
+            stdout,
+            stderr: String::new(),
+        },
+        Err(SweepError::Input(e)) => Outcome {
+            code: 2,
+            stdout,
+            stderr: format!("error: {e}\n"),
+        },
+        Err(SweepError::Run(e)) => Outcome {
+            code: 1,
+            stdout,
+            stderr: format!("error: {e}\n"),
+        },
+    }
+}
+
+/// The paper's Table 1 as CSV (per-class counts rounded down in f64).
+pub fn table1() -> String {
+    let mut s = String::from("alpha,classes,min_per_class,np_min\n");
+    for alpha in 1..=5 {
+        let a = f64::from(alpha);
+        let classes = if alpha == 1 { 1 } else { CLASSES };
+        debug_assert_eq!(class_diameters(a).len(), classes);
+        debug_assert_eq!(min_class_counts(a).len(), classes);
+        let min = np_min(a).map_or("-".to_string(), |n| n.to_string());
+        let _ = writeln!(s, "{alpha},{classes},{MIN_PER_CLASS},{min}");
+    }
+    s
+}
+
+fn jobs(alpha: &str, seeds: &str, common: &Common) -> Result<Sweep, InputError> {
+    let alphas = spec::alphas(alpha)?;
+    let seeds = spec::seeds(seeds)?;
+    let mut jobs = Vec::new();
+    for &a in &alphas {
+        for &s in &seeds {
+            jobs.push(common.config(a, s));
+        }
+    }
+    Ok(Sweep {
+        jobs,
+        out: common.out.clone(),
+        force: common.force,
+        quiet: common.quiet,
+    })
+}
+
+fn run(sweep: Sweep, threads: usize, stdout: &mut String) -> Result<(), SweepError> {
+    if threads == 0 {
+        return Err(SweepError::Input(InputError(
+            "--threads = 0 is not allowed: must be at least 1".into(),
+        )));
+    }
+    let rows = sweep.run_parallel(threads)?;
+    let _ = writeln!(stdout, "{}", crate::report::SUMMARY_HEADER.join(","));
+    for r in rows {
+        let _ = writeln!(stdout, "{}", r.join(","));
+    }
+    Ok(())
 }

@@ -233,7 +233,11 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
         &by,
     )?;
     // Written last: its presence marks the packing as finished.
-    atomic::write_csv(&dir.join("result.csv"), SUMMARY_HEADER, &[row.clone()])?;
+    atomic::write_csv(
+        &dir.join("result.csv"),
+        SUMMARY_HEADER,
+        std::slice::from_ref(&row),
+    )?;
     Ok(Finished {
         structure,
         row,

@@ -27,7 +27,7 @@ pub fn alphas(spec: &str) -> Result<Vec<f64>, InputError> {
                 Some(s) => number(s, "--alpha step")?,
                 None => 1.0,
             };
-            if !(step.is_finite() && step > 0.0) || !(hi >= lo) {
+            if !(step.is_finite() && step > 0.0 && hi >= lo) {
                 return Err(bad());
             }
             let k = ((hi - lo) / step + 1e-9).floor() as usize;

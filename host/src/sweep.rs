@@ -13,6 +13,9 @@ use std::io;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// Where a worker thread leaves the outcome of one packing.
+type Slot = std::sync::Mutex<Option<Result<Vec<String>, SweepError>>>;
+
 /// Checks between checkpoints.
 pub const CHECKPOINT_EVERY: u64 = 20;
 
@@ -96,7 +99,7 @@ impl Sweep {
         let seeds: std::collections::BTreeSet<u64> = self.jobs.iter().map(|j| j.seed).collect();
         let several = seeds.len() > 1;
         let next = std::sync::atomic::AtomicUsize::new(0);
-        let results: Vec<std::sync::Mutex<Option<Result<Vec<String>, SweepError>>>> = self
+        let results: Vec<Slot> = self
             .jobs
             .iter()
             .map(|_| std::sync::Mutex::new(None))

@@ -1,0 +1,275 @@
+//! The `host` command end to end: a small sweep writes every file of the output contract, a
+//! rerun resumes instead of recomputing, and bad input is refused cleanly.
+
+use polypack_host::cli::execute;
+use std::fs;
+use std::path::{Path, PathBuf};
+
+fn tmp(name: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("polypack-test-{name}-{}", std::process::id()));
+    let _ = fs::remove_dir_all(&p);
+    p
+}
+
+fn header(path: &Path) -> Vec<String> {
+    let text = fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    text.lines()
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(str::to_string)
+        .collect()
+}
+
+fn host(args: &[&str]) -> polypack_host::cli::Outcome {
+    let mut v = vec!["host"];
+    v.extend_from_slice(args);
+    execute(v)
+}
+
+const SMALL: &[&str] = &[
+    "--particles",
+    "150",
+    "--force",
+    "--quiet",
+    "--damping-ratio-cap",
+    "1",
+    "--net-tol",
+    "0.02",
+];
+
+#[test]
+fn small_sweep_writes_the_output_contract_and_resumes() {
+    let out = tmp("sweep");
+    let o = out.to_str().unwrap();
+    let mut args = vec!["sweep", "--alpha", "1,2", "--out", o];
+    args.extend_from_slice(SMALL);
+    let first = host(&args);
+    assert_eq!(first.code, 0, "{}", first.stderr);
+    let summary = header(&out.join("summary.csv"));
+    for col in [
+        "alpha",
+        "particles",
+        "seed",
+        "phi",
+        "phi_bulk",
+        "z",
+        "z_mech",
+        "rattler_fraction",
+        "floating_fraction",
+        "p_c3",
+        "p_c4",
+        "p_c5",
+        "p_c6",
+        "p_c7",
+        "steps",
+        "sim_time_s",
+        "wall_time_s",
+        "max_overlap_ratio",
+        "state_hash",
+    ] {
+        assert!(summary.iter().any(|c| c == col), "summary.csv lacks {col}");
+    }
+    assert_eq!(
+        header(&out.join("connectivity.csv")),
+        ["alpha", "seed", "c", "count", "fraction"]
+    );
+    assert_eq!(
+        header(&out.join("connectivity_by_size.csv")),
+        ["alpha", "seed", "class", "d_r", "c", "count", "fraction"]
+    );
+    for a in ["alpha-1", "alpha-2"] {
+        for f in [
+            "particles.csv",
+            "contacts.csv",
+            "snapshot.xyz",
+            "snapshot.vtk",
+            "config.toml",
+            "checkpoint.bin",
+            "result.csv",
+        ] {
+            assert!(out.join(a).join(f).exists(), "{a}/{f} missing");
+        }
+    }
+    let rows = fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 3);
+    // The state hash column is 16 hex digits.
+    let hash = rows
+        .lines()
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .next_back()
+        .unwrap()
+        .to_string();
+    assert!(
+        hash.len() == 16 && hash.chars().all(|c| c.is_ascii_hexdigit()),
+        "{hash}"
+    );
+
+    // Rerun: both packings are skipped, the summary is identical.
+    let mtime = fs::metadata(out.join("alpha-2/particles.csv"))
+        .unwrap()
+        .modified()
+        .unwrap();
+    let args2: Vec<&str> = args
+        .iter()
+        .map(|s| if *s == "--quiet" { "--threads" } else { s })
+        .collect();
+    let mut args2 = args2;
+    args2.insert(
+        args2.iter().position(|s| *s == "--threads").unwrap() + 1,
+        "2",
+    );
+    let second = host(&args2);
+    assert_eq!(second.code, 0, "{}", second.stderr);
+    assert_eq!(fs::read_to_string(out.join("summary.csv")).unwrap(), rows);
+    assert_eq!(
+        fs::metadata(out.join("alpha-2/particles.csv"))
+            .unwrap()
+            .modified()
+            .unwrap(),
+        mtime,
+        "recomputed instead of skipping"
+    );
+    let _ = fs::remove_dir_all(&out);
+}
+
+#[test]
+fn interrupted_packing_resumes_from_its_checkpoint_to_the_same_bits() {
+    let base = tmp("resume-ref");
+    let cut = tmp("resume-cut");
+    let mut args = vec!["run", "--alpha", "1", "--out", base.to_str().unwrap()];
+    args.extend_from_slice(SMALL);
+    let full = host(&args);
+    assert_eq!(full.code, 0, "{}", full.stderr);
+    // The same job, stopped early by --max-steps (it fails and leaves a checkpoint), then rerun.
+    let mut a = vec![
+        "run",
+        "--alpha",
+        "1",
+        "--out",
+        cut.to_str().unwrap(),
+        "--max-steps",
+        "30000",
+    ];
+    a.extend_from_slice(SMALL);
+    let stopped = host(&a);
+    assert_eq!(
+        stopped.code, 1,
+        "expected not converged: {}",
+        stopped.stderr
+    );
+    assert!(
+        stopped.stderr.contains("not converged after 30000 steps"),
+        "{}",
+        stopped.stderr
+    );
+    assert!(cut.join("alpha-1/checkpoint.bin").exists());
+    // --max-steps is part of the configuration, so resume with the original one: the
+    // checkpoint of the stopped run is only reused if the job is the same. Rewrite it.
+    let toml = fs::read_to_string(base.join("alpha-1/config.toml")).unwrap();
+    fs::write(cut.join("alpha-1/config.toml"), toml).unwrap();
+    let resumed = host(
+        &args
+            .iter()
+            .map(|s| {
+                if *s == base.to_str().unwrap() {
+                    cut.to_str().unwrap()
+                } else {
+                    s
+                }
+            })
+            .collect::<Vec<_>>(),
+    );
+    assert_eq!(resumed.code, 0, "{}", resumed.stderr);
+    let last = |o: &str| {
+        o.lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .next_back()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(
+        last(&resumed.stdout),
+        last(&full.stdout),
+        "state hash after resume"
+    );
+    let _ = fs::remove_dir_all(&base);
+    let _ = fs::remove_dir_all(&cut);
+}
+
+#[test]
+fn bad_input_is_refused_with_exit_code_2_and_writes_nothing() {
+    let out = tmp("bad");
+    fs::create_dir_all(&out).unwrap();
+    fs::write(out.join("keep.txt"), "precious").unwrap();
+    let o = out.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["run", "--alpha", "0.5"], "alpha = 0.5"),
+        (&["run", "--alpha", "abc"], "invalid value 'abc'"),
+        (
+            &["sweep", "--alpha", "1..5:0"],
+            "--alpha = \"1..5:0\" is malformed",
+        ),
+        (
+            &["sweep", "--alpha", "1..x"],
+            "--alpha end = \"x\" is not a number",
+        ),
+        (&["run", "--particles", "0"], "--particles = 0"),
+        (&["run", "--kn", "-1"], "--kn = -1"),
+        (&["run", "--kn", "0"], "--kn = 0"),
+        (&["run", "--density", "0"], "--density = 0"),
+        (&["run", "--sigma", "-5"], "--sigma = -5"),
+        (
+            &["run", "--alpha", "5", "--particles", "1000"],
+            "below N_p^min = 10549",
+        ),
+        (
+            &["run", "--frobnicate"],
+            "unexpected argument '--frobnicate'",
+        ),
+        (&["run", "--threads", "0"], "--threads = 0"),
+    ];
+    for (args, msg) in cases {
+        let mut v: Vec<&str> = args.to_vec();
+        v.extend_from_slice(&["--out", o]);
+        let r = host(&v);
+        assert_eq!(r.code, 2, "{args:?}: {}", r.stderr);
+        assert!(
+            r.stderr.contains(msg),
+            "{args:?}: stderr {:?} lacks {msg:?}",
+            r.stderr
+        );
+        let names: Vec<_> = fs::read_dir(&out)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(
+            names,
+            vec![std::ffi::OsString::from("keep.txt")],
+            "{args:?} wrote into --out"
+        );
+    }
+    let r = host(&["run", "--out", "/proc/polypack-unwritable"]);
+    assert_eq!(r.code, 2);
+    assert!(
+        r.stderr.contains("is not a writable directory"),
+        "{}",
+        r.stderr
+    );
+    assert_eq!(
+        fs::read_to_string(out.join("keep.txt")).unwrap(),
+        "precious"
+    );
+    let _ = fs::remove_dir_all(&out);
+}
+
+#[test]
+fn table1_prints_the_papers_minimum_particle_numbers() {
+    let r = host(&["table1"]);
+    assert_eq!(r.code, 0);
+    assert_eq!(r.stdout, "alpha,classes,min_per_class,np_min\n1,1,50,-\n2,10,50,1582\n3,10,50,3468\n4,10,50,6378\n5,10,50,10549\n");
+}
