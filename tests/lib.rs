@@ -4,6 +4,7 @@
 mod analysis;
 mod cli;
 mod collision;
+mod golden;
 mod neighbors;
 mod support;
 mod walls;

@@ -238,7 +238,7 @@ impl Model {
         // Speed limit: a step may move a particle at most d_min/4 (so collisions are resolved),
         // and the dashpot force of a contact must stay far inside the Force range.
         let quarter_over_dt = ratio_bits(1i64 << (RATIO_FRAC - 2), dt, SPEED_FRAC, "1/dt")?;
-        let mut limit = quarter_over_dt.min(1i64 << (SPEED_FRAC + 14));
+        let mut limit = quarter_over_dt.min(1i64 << (SPEED_FRAC + 12));
         if c > 0 {
             // 2^20 / c, computed wide: a tiny c gives no bound at all.
             let q = ((1i128 << (RATIO_FRAC + 20)) << SPEED_FRAC) / c as i128;

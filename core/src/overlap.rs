@@ -3,7 +3,7 @@
 //!
 //! With `S = R_i + R_j`, `ε = S² − r²` and `d₁ = ε / 2S`, the overlap `δ = S − r` solves
 //! `δ = (ε + δ²) / 2S`, whose series in `τ = d₁ / S` is
-//! `δ = d₁ (1 + τ/2 + τ²/2 + 5τ³/8 + 7τ⁴/8 + 21τ⁵/16 + 33τ⁶/16 + …)`, and `1/r = (1/S) Σ ηᵏ` with `η = δ / S`.
+//! `δ = d₁ (1 + τ/2 + τ²/2 + 5τ³/8 + 7τ⁴/8 + 21τ⁵/16 + 33τ⁶/16 + …)`, and `1/r = (1/S)(1 + η)(1 + η²)(1 + η⁴)` with `η = δ / S`.
 //! For `τ ≤ 2⁻⁷` (overlaps below ~0.8 % of `S`, the nearly rigid regime the engine is built
 //! for) the truncation error is below `10⁻¹⁴ d₁`, under the Length resolution; larger
 //! overlaps fall back to the exact integer square root and a division. Everything is integer
@@ -13,7 +13,7 @@ use crate::units::LENGTH_FRAC;
 
 /// Fractional bits of the series terms.
 const Q: u32 = 62;
-const ONE: u128 = 1 << Q;
+const ONE: u64 = 1 << Q;
 
 /// Per class pair: `1 / S` and `1 / 2S` in Q2.62 (zero when `S < 1/2`, which disables the
 /// series).
@@ -37,9 +37,11 @@ impl PairInverse {
     }
 }
 
+/// `a · b` in Q.62, rounded to nearest. Operands fit a u64 (see the bounds below),
+/// so one 64×64→128 multiply does it.
 #[inline(always)]
-fn mul(a: u128, b: u128) -> u128 {
-    (a * b + (1 << (Q - 1))) >> Q
+fn mul(a: u64, b: u64) -> u64 {
+    ((a as u128 * b as u128 + (1 << (Q - 1))) >> Q) as u64
 }
 
 /// Overlap `S − r` (raw [`crate::Length`]) and `1/r` (raw, 31 fractional bits) of a pair in
@@ -47,24 +49,28 @@ fn mul(a: u128, b: u128) -> u128 {
 #[inline(always)]
 pub(crate) fn overlap_and_inverse(s: i64, s2: u128, r2: u128, inv: PairInverse) -> (i64, i64) {
     let eps = (s2 - r2) >> LENGTH_FRAC; // Length
-                                        // Series valid if d1 <= S / 128, i.e. eps <= S^2 / 64.
+                                        // Series valid if d1 <= S / 128, i.e. eps <= S^2 / 64. Then (S < 2^13 d_min) eps < 2^60,
+                                        // d1 < 2^46, tau and eta < 2^55, the polynomials < 2^64: every operand fits a u64.
     if inv.inv_s != 0 && eps <= (s2 >> (LENGTH_FRAC + 6)) {
-        let d1 = (eps * inv.inv_2s as u128) >> Q; // Length
-        let tau = (d1 * inv.inv_s as u128) >> LENGTH_FRAC; // Q.62
-        let mut p = 33 * ONE / 16;
-        p = 21 * ONE / 16 + mul(tau, p);
-        p = 7 * ONE / 8 + mul(tau, p);
-        p = 5 * ONE / 8 + mul(tau, p);
-        p = ONE / 2 + mul(tau, p);
-        p = ONE / 2 + mul(tau, p);
-        p = ONE + mul(tau, p);
+        let eps = eps as u64;
+        let d1 = ((eps as u128 * inv.inv_2s as u128) >> Q) as u64; // Length
+        let tau = ((d1 as u128 * inv.inv_s as u128) >> LENGTH_FRAC) as u64; // Q.62
+                                                                            // Estrin's scheme: three multiplications deep instead of seven (the latency of this
+                                                                            // chain is most of a contact's cost).
+        let t2 = mul(tau, tau);
+        let t4 = mul(t2, t2);
+        let a = ONE + tau / 2;
+        let b = ONE / 2 + mul(tau, ONE / 8 * 5);
+        let c = ONE / 8 * 7 + mul(tau, ONE / 16 * 21);
+        let d = ONE / 16 * 33;
+        let p = a + mul(t2, b) + mul(t4, c + mul(t2, d));
         let delta = mul(d1, p); // Length
-        let eta = (delta * inv.inv_s as u128) >> LENGTH_FRAC; // Q.62
-        let mut q = ONE + eta;
-        for _ in 0..4 {
-            q = ONE + mul(eta, q);
-        }
-        let inv_r = mul(inv.inv_s as u128, q) >> (Q - 31);
+        let eta = ((delta as u128 * inv.inv_s as u128) >> LENGTH_FRAC) as u64; // Q.62
+                                                                               // 1 / (1 − η) = (1 + η)(1 + η²)(1 + η⁴) + O(η⁸).
+        let e2 = mul(eta, eta);
+        let e4 = mul(e2, e2);
+        let q = mul(mul(ONE + eta, ONE + e2), ONE + e4);
+        let inv_r = mul(inv.inv_s, q) >> (Q - 31);
         (delta as i64, inv_r as i64)
     } else {
         let r = r2.isqrt() as i64;

@@ -161,14 +161,18 @@ fn forces<C: ClassMap, const DAMPED: bool>(
             let mut f = delta << ELASTIC_SHIFT;
             if DAMPED {
                 let vj = vel[j];
+                // |v| <= speed limit < 2^61, so differences fit an i64 and each product is a
+                // single 64x64 multiply.
                 let mut dot = 0i128;
                 for k in 0..3 {
-                    dot += (vj[k].to_bits() as i128 - vi[k] as i128) * d[k] as i128;
+                    dot += (vj[k].to_bits() - vi[k]) as i128 * d[k] as i128;
                 }
                 // Normal relative speed, separating positive.
-                let vn = ((dot >> LENGTH_FRAC) * inv as i128) >> 31;
-                let c = model.coef_pair[ci][cj] as i128;
-                let fd = (c * vn + (1i128 << (DASHPOT_SHIFT - 1))) >> DASHPOT_SHIFT;
+                let dot =
+                    i64::try_from(dot >> LENGTH_FRAC).map_err(|_| overflow("normal speed", i))?;
+                let vn = ((dot as i128 * inv as i128) >> 31) as i64;
+                let c = model.coef_pair[ci][cj];
+                let fd = mul_round(c, vn, DASHPOT_SHIFT);
                 let total = f as i128 - fd;
                 if total <= 0 {
                     continue;

@@ -33,7 +33,7 @@ impl RunConfig {
         let st = &self.stop;
         let _ = writeln!(
             s,
-            "# polypack resolved configuration (rerun: host run --config this-file)"
+            "# polypack resolved configuration: every input that determines this packing, bit for bit"
         );
         let _ = writeln!(s, "version = \"{}\"", env!("CARGO_PKG_VERSION"));
         let _ = writeln!(

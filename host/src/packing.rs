@@ -30,7 +30,7 @@ impl Default for Numerics {
             skin: 0.15,
             wall_mass_ratio: 0.1,
             gas_fraction: placement::GAS_FRACTION,
-            damping_ratio_cap: 0.0,
+            damping_ratio_cap: 1.0,
         }
     }
 }

@@ -8,7 +8,7 @@ use rand_core::Rng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// Packing fraction of the initial gas, low enough for insertion to succeed quickly.
-pub const GAS_FRACTION: f64 = 0.25;
+pub const GAS_FRACTION: f64 = 0.30;
 /// Attempts per particle before giving up.
 const MAX_TRIES: usize = 100_000;
 

@@ -30,7 +30,7 @@ impl Default for StopCriterion {
             check_every: 1000,
             ke_tol: 1e-5,
             phi_tol: 2e-5,
-            net_tol: 0.002,
+            net_tol: 0.01,
             window: 5,
             max_steps: 20_000_000,
         }

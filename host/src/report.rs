@@ -9,7 +9,8 @@ use std::fmt::Write as _;
 use std::io;
 use std::path::Path;
 
-/// Bulk window margin next to each wall, in units of `d_max`.
+/// Bulk window margin next to each wall, in units of `d_max` (at most a quarter of the cell
+/// height, so small cells keep a window).
 pub const BULK_MARGIN_DMAX: f64 = 3.0;
 
 /// Header of `summary.csv` (and of each packing's `result.csv`).
@@ -34,6 +35,8 @@ pub const SUMMARY_HEADER: &[&str] = &[
     "wall_time_s",
     "max_overlap_ratio",
     "wall_force_ratio",
+    "bulk_lo",
+    "bulk_hi",
     "state_hash",
 ];
 
@@ -103,7 +106,7 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
         area: p.box_len[0] * p.box_len[1],
         height,
     };
-    let structure = analyse(&cell, &links, BULK_MARGIN_DMAX * d_max);
+    let structure = analyse(&cell, &links, (BULK_MARGIN_DMAX * d_max).min(0.25 * height));
     let max_overlap = chains.iter().map(|c| c.overlap).fold(0.0, f64::max);
     let max_overlap_ratio = max_overlap / d_max;
     let load = p.reduced.stress * p.box_len[0] * p.box_len[1];
@@ -132,6 +135,8 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
         format!("{:.2}", wall_seconds),
         format!("{:.3e}", max_overlap_ratio),
         format!("{:.5}", wall_force_ratio),
+        format!("{:.4}", s.bulk_window.0),
+        format!("{:.4}", s.bulk_window.1),
         format!("{hash:016x}"),
     ];
 

@@ -89,6 +89,11 @@ impl Simulation {
         self.positions.is_empty()
     }
 
+    /// Entries of the current neighbour list (a half list: each pair once).
+    pub fn neighbor_entries(&self) -> usize {
+        self.list_start.last().map_or(0, |&e| e as usize)
+    }
+
     /// Neighbour-list builds so far.
     pub fn builds(&self) -> u64 {
         self.list_state.builds()
