@@ -1,1 +1,80 @@
-fn main() {}
+//! Step throughput on dense packings, and the neighbour-list rebuild alone.
+//!
+//! Fixture: a packing of `BASE` spheres compacted by the host protocol (cached under
+//! `target/polypack-bench/`, built on first use: minutes), tiled 3 × 3 across the periodic
+//! plane to ~25,000 spheres, so every particle sits in a real jammed environment.
+//! Run: `cargo bench --bench step` (ids `step::alpha1`, `step::alpha5`, `rebuild::alpha1`, ...).
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use polypack_host::packing::{setup, tile, Numerics, Packing};
+use polypack_host::protocol::{checkpoint_bytes, compact, restore, StopCriterion, Watch};
+use polypack_host::scene::Physics;
+use std::path::PathBuf;
+
+const BASE: usize = 2800;
+const TILE: usize = 3;
+const STEPS: u64 = 20;
+
+fn fixture(alpha: f64) -> Packing {
+    let num = Numerics::default();
+    let mut p = setup(&Physics::default(), alpha, BASE, 1, &num).expect("setup");
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/polypack-bench");
+    let file = dir.join(format!("dense-a{alpha}-n{BASE}.ckpt"));
+    match std::fs::read(&file) {
+        Ok(bytes) => {
+            restore(&mut p, &bytes).expect("cached fixture");
+        }
+        Err(_) => {
+            eprintln!(
+                "building the dense fixture for alpha {alpha} (cached in {})",
+                file.display()
+            );
+            compact(
+                &mut p,
+                &StopCriterion::default(),
+                &mut Watch::default(),
+                0,
+                &mut |_, _| Ok(()),
+                &mut |_| {},
+            )
+            .expect("fixture compacts");
+            std::fs::create_dir_all(&dir).expect("cache dir");
+            std::fs::write(&file, checkpoint_bytes(&p, &Watch::default())).expect("cache");
+        }
+    }
+    let mut t = tile(&p, TILE).expect("tile");
+    t.sim.run(1).expect("warm-up step");
+    t
+}
+
+fn benches(c: &mut Criterion) {
+    for alpha in [1.0, 3.0, 5.0] {
+        let mut p = fixture(alpha);
+        let n = p.sim.len() as u64;
+        let census = p.sim.census().expect("census");
+        eprintln!(
+            "alpha {alpha}: {n} spheres, phi {:.4}, {:.2} contacts and {:.2} list entries per sphere, {:.0} bytes per sphere",
+            p.phi(),
+            census.contacts.len() as f64 / n as f64,
+            p.sim.neighbor_entries() as f64 / n as f64,
+            p.sim.bytes_per_particle()
+        );
+        let mut g = c.benchmark_group("step");
+        g.sample_size(10);
+        g.throughput(Throughput::Elements(n * STEPS));
+        g.bench_function(format!("alpha{alpha}"), |b| {
+            b.iter(|| p.sim.run(STEPS).expect("steps"))
+        });
+        g.finish();
+        let mut g = c.benchmark_group("rebuild");
+        g.sample_size(10);
+        g.throughput(Throughput::Elements(n));
+        g.bench_function(format!("alpha{alpha}"), |b| {
+            b.iter(|| p.sim.rebuild_neighbors().expect("rebuild"))
+        });
+        g.finish();
+    }
+}
+
+criterion_group!(step, benches);
+criterion_main!(step);

@@ -86,6 +86,49 @@ pub struct Packing {
     pub dt: f64,
     /// `k_n`, N/m.
     pub stiffness: f64,
+    /// The fixed-point inputs of the core model (kept to rebuild it, e.g. when tiling).
+    pub spec: SpecValues,
+}
+
+/// Owned copy of a [`ModelSpec`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpecValues {
+    /// Class radii.
+    pub radii: Vec<Length>,
+    /// Class masses.
+    pub masses: Vec<Ratio>,
+    /// Box side along x and y.
+    pub side: Length,
+    /// Damping coefficient.
+    pub damping: Ratio,
+    /// Damping-ratio cap.
+    pub damping_ratio_cap: Ratio,
+    /// Time step.
+    pub dt: Ratio,
+    /// Verlet skin.
+    pub skin: Length,
+    /// Top wall mass.
+    pub wall_mass: Ratio,
+    /// Load on the top wall.
+    pub wall_load: Force,
+}
+
+impl SpecValues {
+    /// The core model of these values.
+    pub fn model(&self) -> Result<Model, polypack_core::Error> {
+        Model::new(&ModelSpec {
+            radii: &self.radii,
+            masses: &self.masses,
+            box_x: self.side,
+            box_y: self.side,
+            damping: self.damping,
+            damping_ratio_cap: self.damping_ratio_cap,
+            dt: self.dt,
+            skin: self.skin,
+            wall_mass: self.wall_mass,
+            wall_load: self.wall_load,
+        })
+    }
 }
 
 impl Packing {
@@ -183,6 +226,17 @@ pub fn setup(
         wall_load: fixed::<Force>("--sigma (reduced load)", reduced.stress * side * side)?,
     };
     let model = Model::new(&spec).map_err(|e| InputError(format!("invalid scene: {e}")))?;
+    let spec_values = SpecValues {
+        radii: radii.clone(),
+        masses: mass_fx.clone(),
+        side: spec.box_x,
+        damping: spec.damping,
+        damping_ratio_cap: spec.damping_ratio_cap,
+        dt: spec.dt,
+        skin: spec.skin,
+        wall_mass: spec.wall_mass,
+        wall_load: spec.wall_load,
+    };
     let side_fx = side_fx.to_bits();
     let box_len = [side_fx, side_fx];
     let side = Length::from_bits(side_fx).to_num::<f64>();
@@ -217,5 +271,50 @@ pub fn setup(
         particle_volume: vol,
         dt,
         stiffness: physics.stiffness,
+        spec: spec_values,
     })
+}
+
+/// Replicates a packing `k × k` times across the periodic x–y plane: the same per-particle
+/// environment at `k²` times the size (for benchmarks and scaling studies). Wall mass and load
+/// scale with the area.
+pub fn tile(p: &Packing, k: usize) -> Result<Packing, polypack_core::Error> {
+    let mut spec = p.spec.clone();
+    let side = p.spec.side.to_bits();
+    let kk = k as i64;
+    spec.side = Length::from_bits(side * kk);
+    spec.wall_mass = Ratio::from_bits(p.spec.wall_mass.to_bits() * kk * kk);
+    spec.wall_load = Force::from_bits(p.spec.wall_load.to_bits() * kk * kk);
+    let model = spec.model()?;
+    let n = p.sim.len();
+    let mut positions = Vec::with_capacity(n * k * k);
+    let mut velocities = Vec::with_capacity(n * k * k);
+    let mut classes = Vec::with_capacity(if p.sim.classes.is_empty() {
+        0
+    } else {
+        n * k * k
+    });
+    for ty in 0..kk {
+        for tx in 0..kk {
+            for (x, v) in p.sim.positions.iter().zip(&p.sim.velocities) {
+                positions.push([
+                    Length::from_bits(x[0].to_bits() + tx * side),
+                    Length::from_bits(x[1].to_bits() + ty * side),
+                    x[2],
+                ]);
+                velocities.push(*v);
+            }
+            classes.extend_from_slice(&p.sim.classes);
+        }
+    }
+    let mut sim = Simulation::new(model, classes, positions, p.sim.wall);
+    sim.velocities = velocities;
+    let mut t = p.clone();
+    t.sim = sim;
+    t.counts = p.counts.iter().map(|c| c * k * k).collect();
+    t.wall_mass = p.wall_mass * (k * k) as f64;
+    t.box_len = [p.box_len[0] * k as f64, p.box_len[1] * k as f64];
+    t.particle_volume = p.particle_volume * (k * k) as f64;
+    t.spec = spec;
+    Ok(t)
 }

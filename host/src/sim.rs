@@ -208,6 +208,12 @@ impl Simulation {
         Ok(report)
     }
 
+    /// Rebuilds the neighbour list now (bins and the Verlet list), whatever its state.
+    pub fn rebuild_neighbors(&mut self) -> Result<(), Error> {
+        self.invalidate();
+        self.census().map(|_| ())
+    }
+
     /// Contact census of the current configuration.
     pub fn census(&mut self) -> Result<Census, Error> {
         let classes = std::mem::take(&mut self.classes);
