@@ -1,8 +1,9 @@
 //! Step throughput on dense packings, and the neighbour-list rebuild alone.
 //!
-//! Fixture: a packing of `BASE` spheres compacted by the host protocol (cached under
+//! Fixture: a packing of `BASE` spheres compacted by the host protocol (taken from
+//! `results/quick/` when the README's quick sweep has run, else cached under
 //! `target/polypack-bench/`, built on first use: minutes), tiled 3 × 3 across the periodic
-//! plane to ~25,000 spheres, so every particle sits in a real jammed environment.
+//! plane to 27,000 spheres, so every particle sits in a real jammed environment.
 //! Run: `cargo bench --bench step` (ids `step::alpha1`, `step::alpha5`, `rebuild::alpha1`, ...).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -11,7 +12,7 @@ use polypack_host::protocol::{checkpoint_bytes, compact, restore, StopCriterion,
 use polypack_host::scene::Physics;
 use std::path::PathBuf;
 
-const BASE: usize = 2800;
+const BASE: usize = 3000;
 const TILE: usize = 3;
 const STEPS: u64 = 20;
 
@@ -20,7 +21,17 @@ fn fixture(alpha: f64) -> Packing {
     let mut p = setup(&Physics::default(), alpha, BASE, 1, &num).expect("setup");
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/polypack-bench");
     let file = dir.join(format!("dense-a{alpha}-n{BASE}.ckpt"));
-    match std::fs::read(&file) {
+    // The quick sweep of the README (seed 1, defaults) leaves exactly this packing.
+    let quick =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("results/quick/alpha-{alpha}"));
+    let cached = std::fs::read(&file).or_else(|e| {
+        if quick.join("result.csv").exists() {
+            std::fs::read(quick.join("checkpoint.bin"))
+        } else {
+            Err(e)
+        }
+    });
+    match cached {
         Ok(bytes) => {
             restore(&mut p, &bytes).expect("cached fixture");
         }

@@ -6,5 +6,6 @@ mod cli;
 mod collision;
 mod golden;
 mod neighbors;
+mod rng;
 mod support;
 mod walls;
