@@ -50,7 +50,7 @@ fuzz_target!(|s: Scene| -> Corpus {
     let [lx, ly] = model.box_len().map(|l| l.to_bits());
     let h = Length::from_num(3.0 * alpha).to_bits();
     let classes: Vec<u8> = s.particles.iter().map(|p| p.0 % nc as u8).collect();
-    let scale = |r: u32, l: i64| ((u64::from(r) * l as u64) >> 32) as i64;
+    let scale = |r: u32, l: i64| ((u128::from(r) * l as u128) >> 32) as i64;
     let pos: Vec<[Length; 3]> = s
         .particles
         .iter()
