@@ -106,7 +106,7 @@ impl Model {
     /// Errors: [`Error::InvalidParameter`] for a non-positive radius, mass, step, skin or wall
     /// mass, a negative damping or load, more than [`MAX_CLASSES`] classes, or a box shorter
     /// than twice the largest cut-off (the minimum-image convention needs it);
-    /// [`Error::UnstableTimeStep`] when `dt` exceeds [`Model::stable_dt_bound`].
+    /// [`Error::UnstableTimeStep`] when `dt` exceeds [`stable_dt_bound`].
     pub fn new(spec: &ModelSpec<'_>) -> Result<Model, Error> {
         let n = spec.radii.len();
         if n == 0 || n > MAX_CLASSES {
@@ -352,7 +352,7 @@ impl Model {
 /// `dt < 2/ω = sqrt(m / 6)`. The top wall, with at most `1.155 L_x L_y / d_min²` contacts
 /// (hexagonal close packing of the smallest spheres), adds the bound
 /// `dt² · n_w · (1/M + 1/sqrt(M)) < 4`, which only binds for a very light wall.
-/// The dashpot never tightens the bound: it is integrated implicitly (see [`crate::step`]).
+/// The dashpot never tightens the bound: it is integrated implicitly (see the `step` module).
 pub fn stable_dt_bound(spec: &ModelSpec<'_>) -> Result<Ratio, Error> {
     let m_min = spec
         .masses
