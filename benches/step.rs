@@ -59,7 +59,12 @@ fn fixture(alpha: f64) -> Packing {
 }
 
 fn benches(c: &mut Criterion) {
-    for alpha in [1.0, 3.0, 5.0] {
+    // POLYPACK_BENCH_ALPHAS=1,5 limits the size ratios (each fixture may take minutes to build).
+    let alphas: Vec<f64> = std::env::var("POLYPACK_BENCH_ALPHAS")
+        .ok()
+        .map(|s| s.split(',').filter_map(|a| a.trim().parse().ok()).collect())
+        .unwrap_or_else(|| vec![1.0, 3.0, 5.0]);
+    for alpha in alphas {
         let mut p = fixture(alpha);
         let n = p.sim.len() as u64;
         let census = p.sim.census().expect("census");
