@@ -1,6 +1,7 @@
 //! Small scenes built by hand.
 
-use polypack_core::{Force, Length, Model, ModelSpec, Ratio, Speed, TopWall};
+use polypack_core::{Force, Length, Model, Ratio, Speed, TopWall};
+use polypack_host::packing::SpecValues;
 use polypack_host::sim::Simulation;
 
 /// A scene of equal classes `radii`/`masses` in a cubic-ish box, walls at 0 and `height`.
@@ -32,20 +33,18 @@ impl Default for Scene {
 
 impl Scene {
     pub fn model(&self) -> Model {
-        let radii: Vec<Length> = self.radii.iter().map(|&r| Length::from_num(r)).collect();
-        let masses: Vec<Ratio> = self.masses.iter().map(|&m| Ratio::from_num(m)).collect();
-        Model::new(&ModelSpec {
-            radii: &radii,
-            masses: &masses,
-            box_x: Length::from_num(self.side),
-            box_y: Length::from_num(self.side),
+        SpecValues {
+            radii: self.radii.iter().map(|&r| Length::from_num(r)).collect(),
+            masses: self.masses.iter().map(|&m| Ratio::from_num(m)).collect(),
+            side: Length::from_num(self.side),
             damping: Ratio::from_num(self.damping),
             damping_ratio_cap: Ratio::ZERO,
             dt: Ratio::from_num(self.dt),
             skin: Length::from_num(self.skin),
             wall_mass: Ratio::from_num(self.wall_mass),
             wall_load: Force::from_num(self.load),
-        })
+        }
+        .model()
         .expect("valid test scene")
     }
 
