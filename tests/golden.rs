@@ -78,6 +78,11 @@ const SCENES: &[Golden] = &[
 
 /// The scene's final state as text, its hash, its contact count and its list builds.
 fn replay(g: &Golden) -> (String, u64, usize, u64) {
+    replay_on(g, 1)
+}
+
+/// [`replay`] with the stepping on `threads` threads.
+fn replay_on(g: &Golden, threads: usize) -> (String, u64, usize, u64) {
     let physics = Physics {
         damping: g.damping,
         ..Physics::default()
@@ -87,6 +92,7 @@ fn replay(g: &Golden) -> (String, u64, usize, u64) {
         ..Numerics::default()
     };
     let mut p = setup(&physics, g.alpha, g.particles, 1, &num).expect("setup");
+    p.sim.set_threads(threads);
     p.sim.run(g.steps).expect("steps");
     let mut s = String::new();
     for (x, v) in p.sim.positions.iter().zip(&p.sim.velocities) {
@@ -156,5 +162,27 @@ fn golden_scenes_replay_bit_for_bit() {
             panic!("{}: state differs from the golden file, first at particle {first:?}; got hash {hash:016x}, expected {want_hash}", g.name);
         }
         assert_eq!(format!("{hash:016x}"), want_hash, "{}", g.name);
+    }
+}
+
+/// The multi-threaded step gives the golden bits for 2, 3 and 4 threads (ranges of unequal
+/// size included), damped and undamped.
+#[test]
+fn golden_scenes_are_the_same_bits_on_any_number_of_threads() {
+    for g in SCENES
+        .iter()
+        .filter(|g| g.name == "a3-capped" || g.name == "a3-undamped" || g.name == "a5-literal")
+    {
+        let want = std::fs::read_to_string(path(g.name)).expect("golden file");
+        let body = want.split_once('\n').expect("header").1;
+        for threads in [2, 3, 4] {
+            let (text, hash, _, _) = replay_on(g, threads);
+            let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
+            assert!(
+                first.is_none(),
+                "{} on {threads} threads differs at particle {first:?} (hash {hash:016x})",
+                g.name
+            );
+        }
     }
 }

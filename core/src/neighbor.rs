@@ -131,14 +131,9 @@ impl<'a> NeighborList<'a> {
         Ok(true)
     }
 
-    /// Marks the list invalid if a particle at `x` (index `i`) has moved more than half the
-    /// skin since the build.
-    #[inline(always)]
-    pub fn track(&mut self, model: &Model, i: usize, x: &[Length; 3]) {
-        let d = separation(&self.bufs.reference[i], x, model.box_len);
-        if norm2(&d) > model.half_skin2 {
-            self.st.valid = false;
-        }
+    /// Positions at the last build (the skin is measured from them).
+    pub fn reference(&self) -> &[[Length; 3]] {
+        &self.bufs.reference[..]
     }
 
     fn check_len(buffer: Buffer, needed: usize, provided: usize) -> Result<(), Error> {

@@ -98,42 +98,104 @@ pub fn step<C: ClassMap>(
         });
     }
     let rebuilt = ws.neighbors.ensure(model, classes, state.positions)?;
-    let wall_contact_force = if model.damped() {
-        forces::<C, true>(model, classes, state, ws)?
-    } else {
-        forces::<C, false>(model, classes, state, ws)?
-    };
+    ws.forces[..n].fill([0; 3]);
     if model.damped() {
-        update::<C, true>(model, classes, state, ws, wall_contact_force)?;
-    } else {
-        update::<C, false>(model, classes, state, ws, wall_contact_force)?;
+        ws.damp[..n].fill(0);
     }
+    let (wall_f, wall_b) = accumulate_forces(
+        model,
+        classes,
+        state.positions,
+        state.velocities,
+        state.wall,
+        &ws.neighbors,
+        0..n,
+        &mut ws.forces[..n],
+        &mut ws.damp[..],
+    )?;
+    kick_velocities(
+        model,
+        classes,
+        0,
+        &mut ws.forces[..n],
+        &ws.damp[..],
+        state.velocities,
+    )?;
+    let vw = kick_wall(model, state.wall, wall_f, wall_b)?;
+    let moved = drift(
+        model,
+        &ws.forces[..n],
+        state.velocities,
+        state.positions,
+        ws.neighbors.reference(),
+    );
+    if moved {
+        ws.neighbors.invalidate();
+    }
+    drift_wall(model, state.wall, vw);
     Ok(StepReport {
         rebuilt,
-        wall_contact_force: wall_contact_force.0,
+        wall_contact_force: wall_f,
     })
 }
 
-/// Contact forces and (when `DAMPED`) dashpot sums into the workspace. Returns the contact
-/// force on the top wall and the wall's dashpot sum.
-fn forces<C: ClassMap, const DAMPED: bool>(
+/// Adds the contact forces (and, when damped, the dashpot sums) of the particles in `range`
+/// to `forces` and `damp`, which cover all particles: a pair's force also goes to its
+/// partner, which may lie outside the range. The caller zeroes the buffers. Sums are integer
+/// sums, so splitting the particles over any number of ranges (and buffers, added afterwards)
+/// gives the same bits. Returns the contact force on the top wall and its dashpot sum.
+#[allow(clippy::too_many_arguments)]
+pub fn accumulate_forces<C: ClassMap>(
     model: &Model,
     classes: &C,
-    state: &State<'_>,
-    ws: &mut Workspace<'_>,
+    positions: &[[crate::units::Length; 3]],
+    velocities: &[[Speed; 3]],
+    wall: &crate::state::TopWall,
+    neighbors: &NeighborList<'_>,
+    range: core::ops::Range<usize>,
+    forces: &mut [[i64; 3]],
+    damp: &mut [i64],
 ) -> Result<(i64, i64), Error> {
-    let n = state.positions.len();
-    let pos = &*state.positions;
-    let vel = &*state.velocities;
-    let forces = &mut ws.forces[..n];
-    forces.fill([0; 3]);
-    if DAMPED {
-        ws.damp[..n].fill(0);
+    let n = positions.len();
+    if forces.len() < n
+        || velocities.len() < n
+        || range.end > n
+        || (model.damped() && damp.len() < n)
+    {
+        return Err(Error::BufferTooSmall {
+            buffer: Buffer::Particles,
+            needed: n,
+            provided: forces.len().min(velocities.len()),
+        });
     }
-    let wall_z = state.wall.z.to_bits();
-    let wall_v = state.wall.vz.to_bits();
+    if model.damped() {
+        forces_range::<C, true>(
+            model, classes, positions, velocities, wall, neighbors, range, forces, damp,
+        )
+    } else {
+        forces_range::<C, false>(
+            model, classes, positions, velocities, wall, neighbors, range, forces, damp,
+        )
+    }
+}
+
+/// The kernel of [`accumulate_forces`], monomorphised with and without the dashpot.
+#[allow(clippy::too_many_arguments)]
+fn forces_range<C: ClassMap, const DAMPED: bool>(
+    model: &Model,
+    classes: &C,
+    pos: &[[crate::units::Length; 3]],
+    vel: &[[Speed; 3]],
+    wall: &crate::state::TopWall,
+    neighbors: &NeighborList<'_>,
+    range: core::ops::Range<usize>,
+    forces: &mut [[i64; 3]],
+    damp: &mut [i64],
+) -> Result<(i64, i64), Error> {
+    let wall_z = wall.z.to_bits();
+    let wall_v = wall.vz.to_bits();
     let (mut wall_f, mut wall_b) = (0i64, 0i64);
-    for i in 0..n {
+    for i in range {
         let ci = classes.class_of(i);
         let ri = model.radius[ci];
         let xi = pos[i];
@@ -144,7 +206,7 @@ fn forces<C: ClassMap, const DAMPED: bool>(
         };
         let mut fi = [0i64; 3];
         let mut bi = 0i64;
-        for &j in ws.neighbors.neighbors(i) {
+        for &j in neighbors.neighbors(i) {
             let j = j as usize;
             let cj = classes.class_of(j);
             let d = separation(&xi, &pos[j], model.box_len);
@@ -180,7 +242,7 @@ fn forces<C: ClassMap, const DAMPED: bool>(
                 f = i64::try_from(total).map_err(|_| overflow("contact force", i))?;
                 let b = model.damp_pair[ci][cj];
                 bi += b;
-                add(&mut ws.damp[j], b, j)?;
+                add(&mut damp[j], b, j)?;
             }
             let q = i64::try_from(mul_round(f, inv, 31)).map_err(|_| overflow("force / r", i))?;
             let fj = &mut forces[j];
@@ -234,7 +296,7 @@ fn forces<C: ClassMap, const DAMPED: bool>(
             add(&mut acc[k], fi[k], i)?;
         }
         if DAMPED {
-            add(&mut ws.damp[i], bi, i)?;
+            add(&mut damp[i], bi, i)?;
         }
     }
     Ok((wall_f, wall_b))
@@ -258,77 +320,125 @@ fn kick(f: [i64; 3], k: i64, particle: usize) -> Result<[i64; 3], Error> {
     Ok(dv)
 }
 
-/// New velocities into the force buffer (checked), then, once all are within the limit,
-/// commits velocities and positions.
-fn update<C: ClassMap, const DAMPED: bool>(
+/// Replaces the force sums of particles `first..first + forces.len()` by their new
+/// velocities (raw [`Speed`] bits), checked against the speed limit. Nothing of the state is
+/// touched, so on error the step can be abandoned cleanly.
+pub fn kick_velocities<C: ClassMap>(
     model: &Model,
     classes: &C,
-    state: &mut State<'_>,
-    ws: &mut Workspace<'_>,
-    (wall_f, wall_b): (i64, i64),
+    first: usize,
+    forces: &mut [[i64; 3]],
+    damp: &[i64],
+    velocities: &[[Speed; 3]],
 ) -> Result<(), Error> {
-    let n = state.positions.len();
-    let limit = model.speed_limit;
-    let blow_up = |particle: usize, speed: i64| Error::BlowUp {
+    if model.damped() {
+        kick_range::<C, true>(model, classes, first, forces, damp, velocities)
+    } else {
+        kick_range::<C, false>(model, classes, first, forces, damp, velocities)
+    }
+}
+
+fn blow_up(model: &Model, particle: usize, speed: i64) -> Error {
+    Error::BlowUp {
         particle,
         speed_bits: speed,
-        limit_bits: limit,
-    };
-    for i in 0..n {
+        limit_bits: model.speed_limit,
+    }
+}
+
+fn kick_range<C: ClassMap, const DAMPED: bool>(
+    model: &Model,
+    classes: &C,
+    first: usize,
+    forces: &mut [[i64; 3]],
+    damp: &[i64],
+    velocities: &[[Speed; 3]],
+) -> Result<(), Error> {
+    let limit = model.speed_limit;
+    for (k, f) in forces.iter_mut().enumerate() {
+        let i = first + k;
         let c = classes.class_of(i);
-        let mut dv = kick(ws.forces[i], model.kick[c], i)?;
+        let mut dv = kick(*f, model.kick[c], i)?;
         if DAMPED {
-            dv = damp_divide(dv, ws.damp[i]);
+            dv = damp_divide(dv, damp[i]);
         }
-        let v = state.velocities[i];
+        let v = velocities[i];
         let mut nv = [0i64; 3];
-        for k in 0..3 {
-            nv[k] = v[k]
+        for a in 0..3 {
+            nv[a] = v[a]
                 .to_bits()
-                .checked_add(dv[k])
-                .ok_or(blow_up(i, i64::MAX))?;
-            if nv[k].unsigned_abs() > limit as u64 {
-                return Err(blow_up(i, nv[k]));
+                .checked_add(dv[a])
+                .ok_or(blow_up(model, i, i64::MAX))?;
+            if nv[a].unsigned_abs() > limit as u64 {
+                return Err(blow_up(model, i, nv[a]));
             }
         }
-        ws.forces[i] = nv;
+        *f = nv;
     }
+    Ok(())
+}
+
+/// The top wall's new velocity (raw [`Speed`] bits) from its contact force and dashpot sum
+/// (as returned by [`accumulate_forces`], summed over ranges) and the applied load.
+pub fn kick_wall(
+    model: &Model,
+    wall: &crate::state::TopWall,
+    wall_f: i64,
+    wall_b: i64,
+) -> Result<i64, Error> {
     let load = wall_f
         .checked_sub(model.wall_load)
         .ok_or(overflow("wall force", NONE))?;
     let mut dvw = kick([0, 0, load], model.wall_kick, NONE)?;
-    if DAMPED {
+    if model.damped() {
         dvw = damp_divide(dvw, wall_b);
     }
-    let vw = state
-        .wall
+    let vw = wall
         .vz
         .to_bits()
         .checked_add(dvw[2])
-        .ok_or(blow_up(NONE, i64::MAX))?;
-    if vw.unsigned_abs() > limit as u64 {
-        return Err(blow_up(NONE, vw));
+        .ok_or(blow_up(model, NONE, i64::MAX))?;
+    if vw.unsigned_abs() > model.speed_limit as u64 {
+        return Err(blow_up(model, NONE, vw));
     }
+    Ok(vw)
+}
 
+/// Commits new velocities `new_v` (from [`kick_velocities`]) and moves the particles of these
+/// chunks (x and y wrapped into the box). Returns whether any moved more than half the skin
+/// from its `reference` position, i.e. whether the neighbour list must be rebuilt.
+pub fn drift(
+    model: &Model,
+    new_v: &[[i64; 3]],
+    velocities: &mut [[Speed; 3]],
+    positions: &mut [[crate::units::Length; 3]],
+    reference: &[[crate::units::Length; 3]],
+) -> bool {
     let dt = model.dt;
-    for i in 0..n {
-        let nv = ws.forces[i];
-        let x = &mut state.positions[i];
+    let mut moved = false;
+    for (((nv, v), x), r) in new_v
+        .iter()
+        .zip(velocities.iter_mut())
+        .zip(positions.iter_mut())
+        .zip(reference)
+    {
         for k in 0..3 {
-            state.velocities[i][k] = Speed::from_bits(nv[k]);
-            let moved = mul_round(nv[k], dt, DRIFT_SHIFT) as i64;
-            let mut xk = x[k].to_bits() + moved;
+            v[k] = Speed::from_bits(nv[k]);
+            let mut xk = x[k].to_bits() + mul_round(nv[k], dt, DRIFT_SHIFT) as i64;
             if k < 2 {
                 xk = wrap(xk, model.box_len[k]);
             }
             x[k] = crate::units::Length::from_bits(xk);
         }
-        let xi = *x;
-        ws.neighbors.track(model, i, &xi);
+        moved |= norm2(&separation(r, x, model.box_len)) > model.half_skin2;
     }
-    state.wall.vz = Speed::from_bits(vw);
-    state.wall.z = crate::units::Length::from_bits(
-        state.wall.z.to_bits() + mul_round(vw, dt, DRIFT_SHIFT) as i64,
+    moved
+}
+
+/// Commits the wall's new velocity `vw` (from [`kick_wall`]) and moves it.
+pub fn drift_wall(model: &Model, wall: &mut crate::state::TopWall, vw: i64) {
+    wall.vz = Speed::from_bits(vw);
+    wall.z = crate::units::Length::from_bits(
+        wall.z.to_bits() + mul_round(vw, model.dt, DRIFT_SHIFT) as i64,
     );
-    Ok(())
 }

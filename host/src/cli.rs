@@ -71,7 +71,8 @@ pub struct Common {
     /// Output directory.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
-    /// Worker threads: packings of a sweep run concurrently (results are identical for any value).
+    /// Threads: packings of a sweep run concurrently, and threads left over step each packing in
+    /// parallel (`run` uses them all for its one packing). Results are identical for any value.
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
     /// No progress lines on stderr.

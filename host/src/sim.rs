@@ -34,6 +34,7 @@ pub struct Simulation {
     reference: Vec<[Length; 3]>,
     list_state: ListState,
     builds: u64,
+    scratch: Vec<crate::parallel::Scratch>,
 }
 
 /// Per-particle contact numbers and the contact list of a configuration.
@@ -76,7 +77,19 @@ impl Simulation {
             positions,
             list_state: ListState::default(),
             builds: 0,
+            scratch: Vec::new(),
         }
+    }
+
+    /// Steps on `threads` threads from now on (1: the core's single-threaded step). The
+    /// results are the same bits for any number.
+    pub fn set_threads(&mut self, threads: usize) {
+        let t = threads.max(1);
+        self.scratch = if t > 1 {
+            vec![crate::parallel::Scratch::default(); t]
+        } else {
+            Vec::new()
+        };
     }
 
     /// Number of particles.
@@ -155,7 +168,7 @@ impl Simulation {
         }
     }
 
-    fn run_with<C: ClassMap>(&mut self, classes: &C, n: u64) -> Result<StepReport, Error> {
+    fn run_with<C: ClassMap + Sync>(&mut self, classes: &C, n: u64) -> Result<StepReport, Error> {
         let mut report = StepReport::default();
         let mut done = 0;
         while done < n {

@@ -104,12 +104,16 @@ impl Sweep {
             .iter()
             .map(|_| std::sync::Mutex::new(None))
             .collect();
+        // Packings first (they are independent); threads left over step each packing in
+        // parallel (bit-identical either way).
+        let workers = threads.clamp(1, self.jobs.len().max(1));
+        let step_threads = (threads / workers).max(1);
         std::thread::scope(|s| {
-            for _ in 0..threads.clamp(1, self.jobs.len().max(1)) {
+            for _ in 0..workers {
                 s.spawn(|| loop {
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     let Some(cfg) = self.jobs.get(k) else { break };
-                    let r = self.run_one(cfg, &packing_dir(&self.out, cfg, several));
+                    let r = self.run_one(cfg, &packing_dir(&self.out, cfg, several), step_threads);
                     let failed = r.is_err();
                     if let Ok(mut slot) = results[k].lock() {
                         *slot = Some(r);
@@ -162,7 +166,12 @@ impl Sweep {
         Ok(rows)
     }
 
-    fn run_one(&self, cfg: &RunConfig, dir: &Path) -> Result<Vec<String>, SweepError> {
+    fn run_one(
+        &self,
+        cfg: &RunConfig,
+        dir: &Path,
+        step_threads: usize,
+    ) -> Result<Vec<String>, SweepError> {
         let io = |e: io::Error| SweepError::Run(format!("{}: {e}", dir.display()));
         fs::create_dir_all(dir).map_err(io)?;
         let toml = cfg.to_toml();
@@ -196,6 +205,7 @@ impl Sweep {
             cfg.seed,
             &cfg.numerics,
         )?;
+        p.sim.set_threads(step_threads);
         let mut watch = Watch::default();
         let mut wall_before = 0.0;
         if same_job && ckpt.exists() {
