@@ -82,6 +82,15 @@ fn benches(c: &mut Criterion) {
             b.iter(|| p.sim.run(STEPS).expect("steps"))
         });
         g.finish();
+        let mut g = c.benchmark_group("step-2-threads");
+        g.sample_size(10);
+        g.throughput(Throughput::Elements(n * STEPS));
+        p.sim.set_threads(2);
+        g.bench_function(format!("alpha{alpha}"), |b| {
+            b.iter(|| p.sim.run(STEPS).expect("steps"))
+        });
+        p.sim.set_threads(1);
+        g.finish();
         let mut g = c.benchmark_group("rebuild");
         g.sample_size(10);
         g.throughput(Throughput::Elements(n));
