@@ -42,6 +42,7 @@ pub use model::{Model, ModelSpec, MAX_CLASSES};
 pub use neighbor::{ListState, NeighborBuffers, NeighborList};
 pub use state::{State, TopWall};
 pub use step::{
-    accumulate_forces, drift, drift_wall, kick_velocities, kick_wall, step, StepReport, Workspace,
+    accumulate_forces, drift_particles, drift_wall, kick_velocities, kick_wall, step, StepReport,
+    Workspace,
 };
 pub use units::{Force, Length, Ratio, Speed};

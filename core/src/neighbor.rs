@@ -131,6 +131,12 @@ impl<'a> NeighborList<'a> {
         Ok(true)
     }
 
+    /// Start of each particle's neighbours in the list, particles + 1 entries: a prefix sum of
+    /// the pair work, for splitting particles into ranges of equal work.
+    pub fn offsets(&self) -> &[u32] {
+        &self.bufs.list_start[..]
+    }
+
     /// Positions at the last build (the skin is measured from them).
     pub fn reference(&self) -> &[[Length; 3]] {
         &self.bufs.reference[..]

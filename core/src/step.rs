@@ -122,7 +122,7 @@ pub fn step<C: ClassMap>(
         state.velocities,
     )?;
     let vw = kick_wall(model, state.wall, wall_f, wall_b)?;
-    let moved = drift(
+    let moved = drift_particles(
         model,
         &ws.forces[..n],
         state.velocities,
@@ -407,7 +407,7 @@ pub fn kick_wall(
 /// Commits new velocities `new_v` (from [`kick_velocities`]) and moves the particles of these
 /// chunks (x and y wrapped into the box). Returns whether any moved more than half the skin
 /// from its `reference` position, i.e. whether the neighbour list must be rebuilt.
-pub fn drift(
+pub fn drift_particles(
     model: &Model,
     new_v: &[[i64; 3]],
     velocities: &mut [[Speed; 3]],

@@ -1,4 +1,4 @@
-//! One step on several threads, bit-identical to [`polypack_core::step`].
+//! One step on several threads, bit-identical to [`polypack_core::step()`].
 //!
 //! Particles are split into equal index ranges. Each thread adds the forces of its range into
 //! a buffer of its own (a pair's force also lands on its partner, wherever it is); the buffers
@@ -8,8 +8,8 @@
 
 use polypack_core::error::Error;
 use polypack_core::{
-    accumulate_forces, drift, drift_wall, kick_velocities, kick_wall, ClassMap, Length, Model,
-    NeighborList, Speed, StepReport, TopWall,
+    accumulate_forces, drift_particles, drift_wall, kick_velocities, kick_wall, ClassMap, Length,
+    Model, NeighborList, Speed, StepReport, TopWall,
 };
 use std::thread;
 
@@ -20,11 +20,32 @@ pub struct Scratch {
     damp: Vec<i64>,
 }
 
-fn ranges(n: usize, parts: usize) -> Vec<std::ops::Range<usize>> {
-    let chunk = n.div_ceil(parts.max(1)).max(1);
-    (0..parts)
-        .map(|t| (t * chunk).min(n)..((t + 1) * chunk).min(n))
-        .collect()
+/// Work per particle in units of list entries, besides its list entries (wall checks, loop).
+const PARTICLE_COST: u64 = 2;
+
+/// Splits particles into `parts` ranges of about equal work. A pair is owned by its
+/// lower-index (or smaller) particle, so low indices own more of the half list: equal index
+/// ranges would leave the first thread with most of the work.
+fn ranges(offsets: &[u32], n: usize, parts: usize) -> Vec<std::ops::Range<usize>> {
+    let cost = |i: usize| u64::from(offsets[i]) + PARTICLE_COST * i as u64;
+    let total = cost(n);
+    let mut bounds = vec![0usize];
+    for t in 1..parts {
+        let target = total * t as u64 / parts as u64;
+        // Binary search for the first index whose prefix cost reaches the target.
+        let (mut lo, mut hi) = (*bounds.last().unwrap_or(&0), n);
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if cost(mid) < target {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        bounds.push(lo);
+    }
+    bounds.push(n);
+    bounds.windows(2).map(|w| w[0]..w[1]).collect()
 }
 
 /// Everything a parallel step touches.
@@ -56,7 +77,7 @@ pub fn step<C: ClassMap + Sync>(
     let rebuilt = parts.neighbors.ensure(model, classes, parts.positions)?;
     let threads = parts.scratch.len().max(1);
     let damped = model.damped();
-    let split = ranges(n, threads);
+    let split = ranges(parts.neighbors.offsets(), n, threads);
     let (positions, velocities, wall, neighbors) = (
         &*parts.positions,
         &*parts.velocities,
@@ -211,7 +232,9 @@ pub fn step<C: ClassMap + Sync>(
             .map(|(t, (v, x))| {
                 let first = t * chunk;
                 let end = (first + chunk).min(n);
-                s.spawn(move || drift(model, &forces[first..end], v, x, &reference[first..end]))
+                s.spawn(move || {
+                    drift_particles(model, &forces[first..end], v, x, &reference[first..end])
+                })
             })
             .collect();
         handles

@@ -311,7 +311,7 @@ impl Simulation {
         }
     }
 
-    /// Removes a uniform horizontal drift (see [`polypack_core::drift`]).
+    /// Removes a uniform horizontal drift (see [`mod@polypack_core::drift`]).
     pub fn remove_horizontal_drift(&mut self) {
         if self.classes.is_empty() {
             polypack_core::drift::remove_horizontal_drift(
