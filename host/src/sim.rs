@@ -195,7 +195,26 @@ impl Simulation {
                     neighbors,
                 };
                 let mut r = Ok(report);
-                while done < n {
+                if self.scratch.len() > 1 {
+                    let mut parts = crate::parallel::Parts {
+                        positions: &mut *state.positions,
+                        velocities: &mut *state.velocities,
+                        wall: &mut *state.wall,
+                        neighbors: &mut ws.neighbors,
+                        forces: &mut *ws.forces,
+                        damp: &mut *ws.damp,
+                        scratch: &mut self.scratch,
+                    };
+                    let (k, result) =
+                        crate::parallel::run(&self.model, classes, &mut parts, n - done);
+                    done += k;
+                    self.steps += k;
+                    match result {
+                        Ok(rep) => report = rep,
+                        Err(e) => r = Err(e),
+                    }
+                }
+                while done < n && r.is_ok() {
                     match polypack_core::step(&self.model, classes, &mut state, &mut ws) {
                         Ok(rep) => {
                             report = rep;
