@@ -33,7 +33,6 @@ pub struct Simulation {
     list: Vec<u32>,
     reference: Vec<[Length; 3]>,
     list_state: ListState,
-    builds: u64,
     scratch: Vec<crate::parallel::Scratch>,
 }
 
@@ -76,7 +75,6 @@ impl Simulation {
             reference: vec![[Length::ZERO; 3]; n],
             positions,
             list_state: ListState::default(),
-            builds: 0,
             scratch: Vec::new(),
         }
     }
@@ -236,7 +234,6 @@ impl Simulation {
                 Err(e) => return Err(e),
             }
         }
-        self.builds = self.list_state.builds();
         Ok(report)
     }
 
