@@ -22,6 +22,7 @@ fn lattice(
         box_y: Length::from_num(side[1]),
         damping: Ratio::ZERO,
         damping_ratio_cap: Ratio::ZERO,
+        drag: Ratio::ZERO,
         dt: Ratio::from_num(0.01),
         skin: Length::from_num(0.1),
         wall_mass: Ratio::ONE,

@@ -4,6 +4,7 @@
 mod analysis;
 mod cli;
 mod collision;
+mod drag;
 mod golden;
 mod neighbors;
 mod rng;

@@ -53,6 +53,7 @@ fn random_case(alpha: f64, n: usize, seed: u64, skin: f64) -> Case {
         box_y: Length::from_num(side * 1.13),
         damping: Ratio::ZERO,
         damping_ratio_cap: Ratio::ZERO,
+        drag: Ratio::ZERO,
         dt: Ratio::from_num(0.01),
         skin: Length::from_num(skin),
         wall_mass: Ratio::from_num(1e3),

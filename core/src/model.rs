@@ -27,6 +27,12 @@ pub struct ModelSpec<'a> {
     /// If positive, each contact's damping is capped at this damping ratio:
     /// `c_ij = min(c_n, 2 ζ_cap sqrt(k_n m_eff,ij))`. Zero applies `damping` literally.
     pub damping_ratio_cap: Ratio,
+    /// Background viscous drag rate `γ` (units of `1/T`): every particle and the top wall
+    /// feel `−γ m v`, integrated implicitly like the dashpot. It damps the soft collective
+    /// modes that contact dashpots barely touch and bounds the wall's speed in the gas
+    /// (terminal speed `load / (γ M_wall)`); the rest points, force-balanced static
+    /// packings, are the same. Zero leaves it out.
+    pub drag: Ratio,
     /// Time step in units of `T`.
     pub dt: Ratio,
     /// Verlet skin: pairs closer than the sum of radii plus the skin enter the list.
@@ -66,6 +72,12 @@ pub struct Model {
     pub(crate) coef_top: [i64; MAX_CLASSES],
     /// `dt / M_wall`, raw Q.60.
     pub(crate) wall_kick: i64,
+    /// Drag coefficient `γ m` of each class, raw Q32.32 (zero without drag).
+    pub(crate) drag_coef: [i64; MAX_CLASSES],
+    /// `γ M_wall`, raw Q32.32.
+    pub(crate) drag_wall: i64,
+    /// `γ dt`, raw Q32.32: the drag's share of every implicit divisor.
+    pub(crate) drag_dt: i64,
     pub(crate) damping: i64,
     pub(crate) dt: i64,
     pub(crate) box_len: [i64; 2],
@@ -137,6 +149,9 @@ impl Model {
         if spec.damping < 0 {
             return Err(invalid("damping", ">= 0"));
         }
+        if spec.drag < 0 {
+            return Err(invalid("drag", ">= 0"));
+        }
         if spec.wall_mass <= 0 {
             return Err(invalid("wall_mass", "> 0"));
         }
@@ -169,6 +184,9 @@ impl Model {
             coef_bottom: [0; MAX_CLASSES],
             coef_top: [0; MAX_CLASSES],
             wall_kick: 0,
+            drag_coef: [0; MAX_CLASSES],
+            drag_wall: 0,
+            drag_dt: 0,
             damping: c,
             dt,
             box_len: [spec.box_x.to_bits(), spec.box_y.to_bits()],
@@ -234,6 +252,15 @@ impl Model {
             }
         }
         m.wall_kick = ratio_bits(dt, spec.wall_mass.to_bits(), KICK_FRAC, "dt / M_wall")?;
+        let gamma = spec.drag.to_bits() as i128;
+        let product = |a: i128, what: &'static str| -> Result<i64, Error> {
+            i64::try_from((gamma * a) >> RATIO_FRAC).map_err(|_| overflow(what))
+        };
+        for a in 0..n {
+            m.drag_coef[a] = product(m.mass[a] as i128, "drag * mass")?;
+        }
+        m.drag_wall = product(wall_m as i128, "drag * wall mass")?;
+        m.drag_dt = product(dt as i128, "drag * dt")?;
 
         // Speed limit: a step may move a particle at most d_min/4 (so collisions are resolved),
         // and the dashpot force of a contact must stay far inside the Force range.
@@ -399,6 +426,7 @@ mod tests {
             box_y: Length::from_num(20),
             damping: Ratio::from_num(100),
             damping_ratio_cap: Ratio::ZERO,
+            drag: Ratio::ZERO,
             dt: Ratio::from_num(0.05),
             skin: Length::from_num(0.2),
             wall_mass: Ratio::from_num(1000),

@@ -310,6 +310,17 @@ fn damp_divide(dv: [i64; 3], b: i64) -> [i64; 3] {
     dv.map(|x| mul_round(x, rec, RECIP_FRAC) as i64)
 }
 
+/// `f − γ m v`: the explicit part of the drag (its implicit part is in the divisor).
+#[inline(always)]
+fn with_drag(f: [i64; 3], coef: i64, v: [i64; 3], particle: usize) -> Result<[i64; 3], Error> {
+    let mut out = [0i64; 3];
+    for a in 0..3 {
+        out[a] = i64::try_from(f[a] as i128 - mul_round(coef, v[a], DASHPOT_SHIFT))
+            .map_err(|_| overflow("drag force", particle))?;
+    }
+    Ok(out)
+}
+
 #[inline(always)]
 fn kick(f: [i64; 3], k: i64, particle: usize) -> Result<[i64; 3], Error> {
     let mut dv = [0i64; 3];
@@ -321,8 +332,10 @@ fn kick(f: [i64; 3], k: i64, particle: usize) -> Result<[i64; 3], Error> {
 }
 
 /// Replaces the force sums of particles `first..first + forces.len()` by their new
-/// velocities (raw [`Speed`] bits), checked against the speed limit. Nothing of the state is
-/// touched, so on error the step can be abandoned cleanly.
+/// velocities (raw [`Speed`] bits), checked against the speed limit. `damp` (empty when the
+/// model is undamped) and `velocities` hold the same particles as `forces`, so a thread can
+/// kick its own chunk. Nothing of the state is touched, so on error the step can be abandoned
+/// cleanly.
 pub fn kick_velocities<C: ClassMap>(
     model: &Model,
     classes: &C,
@@ -355,14 +368,28 @@ fn kick_range<C: ClassMap, const DAMPED: bool>(
     velocities: &[[Speed; 3]],
 ) -> Result<(), Error> {
     let limit = model.speed_limit;
+    let drag = model.drag_dt != 0;
+    if velocities.len() < forces.len() || (DAMPED && damp.len() < forces.len()) {
+        return Err(Error::BufferTooSmall {
+            buffer: Buffer::Particles,
+            needed: forces.len(),
+            provided: velocities
+                .len()
+                .min(if DAMPED { damp.len() } else { usize::MAX }),
+        });
+    }
     for (k, f) in forces.iter_mut().enumerate() {
         let i = first + k;
         let c = classes.class_of(i);
-        let mut dv = kick(*f, model.kick[c], i)?;
-        if DAMPED {
-            dv = damp_divide(dv, damp[i]);
+        let v = velocities[k];
+        if drag {
+            *f = with_drag(*f, model.drag_coef[c], v.map(|x| x.to_bits()), i)?;
         }
-        let v = velocities[i];
+        let mut dv = kick(*f, model.kick[c], i)?;
+        let b = if DAMPED { damp[k] } else { 0 } + model.drag_dt;
+        if DAMPED || drag {
+            dv = damp_divide(dv, b);
+        }
         let mut nv = [0i64; 3];
         for a in 0..3 {
             nv[a] = v[a]
@@ -389,9 +416,16 @@ pub fn kick_wall(
     let load = wall_f
         .checked_sub(model.wall_load)
         .ok_or(overflow("wall force", NONE))?;
-    let mut dvw = kick([0, 0, load], model.wall_kick, NONE)?;
-    if model.damped() {
-        dvw = damp_divide(dvw, wall_b);
+    let mut f = [0, 0, load];
+    if model.drag_dt != 0 {
+        f = with_drag(f, model.drag_wall, [0, 0, wall.vz.to_bits()], NONE)?;
+    }
+    let mut dvw = kick(f, model.wall_kick, NONE)?;
+    if model.damped() || model.drag_dt != 0 {
+        let b = wall_b
+            .checked_add(model.drag_dt)
+            .ok_or(overflow("wall damping", NONE))?;
+        dvw = damp_divide(dvw, b);
     }
     let vw = wall
         .vz

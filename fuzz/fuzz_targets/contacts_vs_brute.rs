@@ -41,6 +41,7 @@ fuzz_target!(|s: Scene| -> Corpus {
         box_y: Length::from_num(min_side + f64::from(s.extra_y % 16)),
         damping: Ratio::ZERO,
         damping_ratio_cap: Ratio::ZERO,
+        drag: Ratio::ZERO,
         dt: Ratio::from_num(0.01),
         skin: Length::from_num(skin),
         wall_mass: Ratio::from_num(1000),

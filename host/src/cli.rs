@@ -108,6 +108,10 @@ pub struct Common {
     /// Cap on each contact's damping ratio (0 = apply c_n literally).
     #[arg(long, default_value_t = Numerics::default().damping_ratio_cap)]
     pub damping_ratio_cap: f64,
+    /// Background viscous drag rate on particles and top wall, times the smallest-pair
+    /// contact time (0 = none; damps slow collective modes, bounds the wall speed).
+    #[arg(long, default_value_t = Numerics::default().drag)]
+    pub drag: f64,
     /// Steps between stop-criterion checks.
     #[arg(long, default_value_t = StopCriterion::default().check_every)]
     pub check_every: u64,
@@ -150,6 +154,7 @@ impl Common {
                 wall_mass_ratio: self.wall_mass_ratio,
                 gas_fraction: self.gas_fraction,
                 damping_ratio_cap: self.damping_ratio_cap,
+                drag: self.drag,
             },
             stop: StopCriterion {
                 check_every: self.check_every,

@@ -13,4 +13,5 @@ pub mod report;
 pub mod scene;
 pub mod sim;
 pub mod spec;
+pub mod spin_barrier;
 pub mod sweep;

@@ -21,6 +21,9 @@ pub struct Numerics {
     pub gas_fraction: f64,
     /// Cap on each contact's damping ratio `ζ = c / (2 sqrt(k m_eff))`; 0 = Table 2 literally.
     pub damping_ratio_cap: f64,
+    /// Background drag rate `γ` times the smallest-pair contact time (0 = none): see
+    /// [`polypack_core::ModelSpec::drag`].
+    pub drag: f64,
 }
 
 impl Default for Numerics {
@@ -31,6 +34,7 @@ impl Default for Numerics {
             wall_mass_ratio: 0.1,
             gas_fraction: placement::GAS_FRACTION,
             damping_ratio_cap: 1.0,
+            drag: 0.0,
         }
     }
 }
@@ -48,6 +52,12 @@ impl Numerics {
             return Err(InputError(format!(
                 "--damping-ratio-cap = {} is not allowed: must be in [0, 1e6] (0 = no cap)",
                 self.damping_ratio_cap
+            )));
+        }
+        if !(self.drag.is_finite() && (0.0..=10.0).contains(&self.drag)) {
+            return Err(InputError(format!(
+                "--drag = {} is not allowed: must be in [0, 10] (0 = no drag)",
+                self.drag
             )));
         }
         for (name, v, lo, hi) in checks {
@@ -103,6 +113,8 @@ pub struct SpecValues {
     pub damping: Ratio,
     /// Damping-ratio cap.
     pub damping_ratio_cap: Ratio,
+    /// Background drag rate.
+    pub drag: Ratio,
     /// Time step.
     pub dt: Ratio,
     /// Verlet skin.
@@ -123,6 +135,7 @@ impl SpecValues {
             box_y: self.side,
             damping: self.damping,
             damping_ratio_cap: self.damping_ratio_cap,
+            drag: self.drag,
             dt: self.dt,
             skin: self.skin,
             wall_mass: self.wall_mass,
@@ -220,6 +233,7 @@ pub fn setup(
         box_y: side_fx,
         damping: fixed("--cn (reduced)", reduced.damping)?,
         damping_ratio_cap: fixed("--damping-ratio-cap", num.damping_ratio_cap)?,
+        drag: fixed("--drag (reduced)", num.drag / reduced.contact_time())?,
         dt: fixed("dt", dt)?,
         skin: fixed("--skin", num.skin)?,
         wall_mass: fixed("wall mass", wall_mass)?,
@@ -232,6 +246,7 @@ pub fn setup(
         side: spec.box_x,
         damping: spec.damping,
         damping_ratio_cap: spec.damping_ratio_cap,
+        drag: spec.drag,
         dt: spec.dt,
         skin: spec.skin,
         wall_mass: spec.wall_mass,

@@ -199,8 +199,6 @@ impl Simulation {
                         velocities: &mut *state.velocities,
                         wall: &mut *state.wall,
                         neighbors: &mut ws.neighbors,
-                        forces: &mut *ws.forces,
-                        damp: &mut *ws.damp,
                         scratch: &mut self.scratch,
                     };
                     let (k, result) =

@@ -1,0 +1,46 @@
+//! Steps a committed dense packing for profiling (perf, callgrind):
+//! `cargo run --release -p polypack-host --example profile_step -- results/quick/alpha-1 3 20 1`
+//! (packing directory, tiling factor per side, steps, threads). Prints the particle-steps per
+//! second and the final state hash, so an optimisation can be checked for bit-identity.
+
+use polypack_host::packing::{setup, tile, Numerics};
+use polypack_host::protocol::restore;
+use polypack_host::scene::Physics;
+use std::time::Instant;
+
+fn main() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [dir, k, steps, threads] = args.as_slice() else {
+        return Err("usage: profile_step DIR TILE STEPS THREADS".into());
+    };
+    let parse = |s: &str| s.parse::<usize>().map_err(|e| format!("{s}: {e}"));
+    let (k, steps, threads) = (parse(k)?, parse(steps)? as u64, parse(threads)?);
+    let config =
+        std::fs::read_to_string(format!("{dir}/config.toml")).map_err(|e| e.to_string())?;
+    let field = |key: &str| {
+        config
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("{key} = ")))
+            .map(|v| v.trim().to_string())
+            .ok_or(format!("{key} missing in {dir}/config.toml"))
+    };
+    let alpha: f64 = field("alpha")?.parse().map_err(|e| format!("alpha: {e}"))?;
+    let n = parse(&field("particles")?)?;
+    let seed = parse(&field("seed")?)? as u64;
+    let mut p = setup(&Physics::default(), alpha, n, seed, &Numerics::default())
+        .map_err(|e| e.to_string())?;
+    let bytes = std::fs::read(format!("{dir}/checkpoint.bin")).map_err(|e| e.to_string())?;
+    restore(&mut p, &bytes)?;
+    let mut t = tile(&p, k).map_err(|e| e.to_string())?;
+    t.sim.set_threads(threads);
+    t.sim.run(1).map_err(|e| e.to_string())?;
+    let start = Instant::now();
+    t.sim.run(steps).map_err(|e| e.to_string())?;
+    let rate = (t.sim.len() as u64 * steps) as f64 / start.elapsed().as_secs_f64();
+    println!(
+        "{} spheres, {steps} steps: {rate:.3e} particle-steps/s, hash {:016x}",
+        t.sim.len(),
+        polypack_core::hash::state_hash(&t.sim.positions, &t.sim.velocities, &t.sim.wall)
+    );
+    Ok(())
+}
