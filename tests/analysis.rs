@@ -27,6 +27,7 @@ fn lattice(
         skin: Length::from_num(0.1),
         wall_mass: Ratio::ONE,
         wall_load: Force::ZERO,
+        wall_speed_cap: Speed::ZERO,
     })
     .expect("model");
     let n = points.len();

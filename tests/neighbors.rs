@@ -2,6 +2,7 @@
 
 use polypack_core::{
     count_contacts, Length, Model, ModelSpec, NeighborBuffers, NeighborList, PerParticle, Ratio,
+    Speed,
 };
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -58,6 +59,7 @@ fn random_case(alpha: f64, n: usize, seed: u64, skin: f64) -> Case {
         skin: Length::from_num(skin),
         wall_mass: Ratio::from_num(1e3),
         wall_load: polypack_core::Force::ZERO,
+        wall_speed_cap: Speed::ZERO,
     })
     .expect("model");
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);

@@ -46,6 +46,7 @@ impl Scene {
             skin: Length::from_num(self.skin),
             wall_mass: Ratio::from_num(self.wall_mass),
             wall_load: Force::from_num(self.load),
+            wall_speed_cap: Speed::ZERO,
         }
         .model()
         .expect("valid test scene")

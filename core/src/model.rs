@@ -41,6 +41,12 @@ pub struct ModelSpec<'a> {
     pub wall_mass: Ratio,
     /// Applied load pushing the top wall down (`σzz · L_x · L_y`).
     pub wall_load: Force,
+    /// If positive, the top wall's speed is clamped to this after every kick. Under constant
+    /// load in a dilute gas the wall otherwise accelerates all the way down and hits the
+    /// forming packing hard enough to compress it far past its static state and rebound; a
+    /// cap bounds the compaction rate (an inertial number) the way a servo-controlled wall
+    /// does. Rest points are unchanged. Zero leaves the wall free.
+    pub wall_speed_cap: crate::units::Speed,
 }
 
 /// Derived, immutable tables for the kernels.
@@ -87,6 +93,8 @@ pub struct Model {
     /// Largest speed component the step resolves, raw Q.48.
     pub(crate) speed_limit: i64,
     pub(crate) wall_load: i64,
+    /// Wall speed cap, raw Q.48 (0 = none).
+    pub(crate) wall_speed_cap: i64,
     pub(crate) level_of: [u8; MAX_CLASSES],
     pub(crate) n_levels: usize,
     /// Cell size of each level: `2 R_max(level) + skin`.
@@ -158,6 +166,9 @@ impl Model {
         if spec.wall_load < 0 {
             return Err(invalid("wall_load", ">= 0"));
         }
+        if spec.wall_speed_cap < 0 {
+            return Err(invalid("wall_speed_cap", ">= 0 (0 = no cap)"));
+        }
         let bound = stable_dt_bound(spec)?;
         if spec.dt > bound {
             return Err(Error::UnstableTimeStep {
@@ -194,6 +205,7 @@ impl Model {
             half_skin2: 0,
             speed_limit: 0,
             wall_load: spec.wall_load.to_bits(),
+            wall_speed_cap: spec.wall_speed_cap.to_bits(),
             level_of: [0; MAX_CLASSES],
             n_levels: 0,
             level_cell: [0; MAX_LEVELS],
@@ -431,6 +443,7 @@ mod tests {
             skin: Length::from_num(0.2),
             wall_mass: Ratio::from_num(1000),
             wall_load: Force::from_num(0.01),
+            wall_speed_cap: crate::units::Speed::ZERO,
         }
     }
 

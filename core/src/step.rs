@@ -427,11 +427,14 @@ pub fn kick_wall(
             .ok_or(overflow("wall damping", NONE))?;
         dvw = damp_divide(dvw, b);
     }
-    let vw = wall
+    let mut vw = wall
         .vz
         .to_bits()
         .checked_add(dvw[2])
         .ok_or(blow_up(model, NONE, i64::MAX))?;
+    if model.wall_speed_cap > 0 {
+        vw = vw.clamp(-model.wall_speed_cap, model.wall_speed_cap);
+    }
     if vw.unsigned_abs() > model.speed_limit as u64 {
         return Err(blow_up(model, NONE, vw));
     }

@@ -6,6 +6,7 @@ use arbitrary::Arbitrary;
 use libfuzzer_sys::{fuzz_target, Corpus};
 use polypack_core::{
     count_contacts, Length, Model, ModelSpec, NeighborBuffers, NeighborList, PerParticle, Ratio,
+    Speed,
 };
 
 /// A scene: up to 10 classes with diameters in [1, 20], up to 64 particles anywhere in the box
@@ -46,6 +47,7 @@ fuzz_target!(|s: Scene| -> Corpus {
         skin: Length::from_num(skin),
         wall_mass: Ratio::from_num(1000),
         wall_load: polypack_core::Force::ZERO,
+        wall_speed_cap: Speed::ZERO,
     };
     let model = Model::new(&spec).expect("valid model");
     let [lx, ly] = model.box_len().map(|l| l.to_bits());

@@ -55,6 +55,20 @@ pub enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// Error against run time: one scene at a ladder of numerical settings against a tight
+    /// reference; writes convergence.csv.
+    #[command(allow_negative_numbers = true)]
+    Convergence {
+        /// Size ratio d_max / d_min (>= 1).
+        #[arg(long, default_value_t = 3.0)]
+        alpha: f64,
+        /// Placement seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Shared options (the base of the ladder).
+        #[command(flatten)]
+        common: Common,
+    },
     /// Print the paper's Table 1 (minimum particle numbers) as CSV.
     Table1,
 }
@@ -112,6 +126,10 @@ pub struct Common {
     /// contact time (0 = none; damps slow collective modes, bounds the wall speed).
     #[arg(long, default_value_t = Numerics::default().drag)]
     pub drag: f64,
+    /// Cap on the top wall's speed, m/s (0 = none): bounds the compaction rate, so the wall
+    /// does not slam into the forming packing.
+    #[arg(long, default_value_t = Numerics::default().wall_speed_cap)]
+    pub wall_speed_cap: f64,
     /// Steps between stop-criterion checks.
     #[arg(long, default_value_t = StopCriterion::default().check_every)]
     pub check_every: u64,
@@ -155,6 +173,7 @@ impl Common {
                 gas_fraction: self.gas_fraction,
                 damping_ratio_cap: self.damping_ratio_cap,
                 drag: self.drag,
+                wall_speed_cap: self.wall_speed_cap,
             },
             stop: StopCriterion {
                 check_every: self.check_every,
@@ -223,6 +242,7 @@ where
                     out: common.out.clone(),
                     force: common.force,
                     quiet: common.quiet,
+                    labels: Vec::new(),
                 },
                 common.threads,
                 &mut stdout,
@@ -235,6 +255,26 @@ where
         } => jobs(&alpha, &seeds, &common)
             .map_err(SweepError::Input)
             .and_then(|s| run(s, common.threads, &mut stdout)),
+        Command::Convergence {
+            alpha,
+            seed,
+            common,
+        } => {
+            if common.threads == 0 {
+                Err(SweepError::Input(InputError(
+                    "--threads = 0 is not allowed: must be at least 1".into(),
+                )))
+            } else {
+                crate::convergence::run(
+                    &common.config(alpha, seed),
+                    common.out.clone(),
+                    common.force,
+                    common.quiet,
+                    common.threads,
+                )
+                .map(|t| stdout.push_str(&t))
+            }
+        }
     };
     match result {
         Ok(()) => Outcome {
@@ -283,6 +323,7 @@ fn jobs(alpha: &str, seeds: &str, common: &Common) -> Result<Sweep, InputError> 
         out: common.out.clone(),
         force: common.force,
         quiet: common.quiet,
+        labels: Vec::new(),
     })
 }
 

@@ -48,8 +48,8 @@ impl RunConfig {
         );
         let _ = writeln!(
             s,
-            "\n[numerics]\ndt_factor = {:?}\nskin = {:?}\nwall_mass_ratio = {:?}\ngas_fraction = {:?}\ndamping_ratio_cap = {:?}\ndrag = {:?}",
-            n.dt_factor, n.skin, n.wall_mass_ratio, n.gas_fraction, n.damping_ratio_cap, n.drag
+            "\n[numerics]\ndt_factor = {:?}\nskin = {:?}\nwall_mass_ratio = {:?}\ngas_fraction = {:?}\ndamping_ratio_cap = {:?}\ndrag = {:?}\nwall_speed_cap = {:?}",
+            n.dt_factor, n.skin, n.wall_mass_ratio, n.gas_fraction, n.damping_ratio_cap, n.drag, n.wall_speed_cap
         );
         let _ = writeln!(
             s,

@@ -5,6 +5,7 @@ pub mod analysis;
 pub mod atomic;
 pub mod cli;
 pub mod config;
+pub mod convergence;
 pub mod packing;
 pub mod parallel;
 pub mod placement;

@@ -24,6 +24,9 @@ pub struct Numerics {
     /// Background drag rate `γ` times the smallest-pair contact time (0 = none): see
     /// [`polypack_core::ModelSpec::drag`].
     pub drag: f64,
+    /// Cap on the top wall's speed, m/s (0 = none): see
+    /// [`polypack_core::ModelSpec::wall_speed_cap`].
+    pub wall_speed_cap: f64,
 }
 
 impl Default for Numerics {
@@ -35,6 +38,7 @@ impl Default for Numerics {
             gas_fraction: placement::GAS_FRACTION,
             damping_ratio_cap: 1.0,
             drag: 0.0,
+            wall_speed_cap: 0.0,
         }
     }
 }
@@ -52,6 +56,12 @@ impl Numerics {
             return Err(InputError(format!(
                 "--damping-ratio-cap = {} is not allowed: must be in [0, 1e6] (0 = no cap)",
                 self.damping_ratio_cap
+            )));
+        }
+        if !(self.wall_speed_cap.is_finite() && (0.0..=1e3).contains(&self.wall_speed_cap)) {
+            return Err(InputError(format!(
+                "--wall-speed-cap = {} m/s is not allowed: must be in [0, 1000] (0 = no cap)",
+                self.wall_speed_cap
             )));
         }
         if !(self.drag.is_finite() && (0.0..=10.0).contains(&self.drag)) {
@@ -123,6 +133,8 @@ pub struct SpecValues {
     pub wall_mass: Ratio,
     /// Load on the top wall.
     pub wall_load: Force,
+    /// Top wall speed cap.
+    pub wall_speed_cap: polypack_core::Speed,
 }
 
 impl SpecValues {
@@ -140,6 +152,7 @@ impl SpecValues {
             skin: self.skin,
             wall_mass: self.wall_mass,
             wall_load: self.wall_load,
+            wall_speed_cap: self.wall_speed_cap,
         })
     }
 }
@@ -238,6 +251,10 @@ pub fn setup(
         skin: fixed("--skin", num.skin)?,
         wall_mass: fixed("wall mass", wall_mass)?,
         wall_load: fixed::<Force>("--sigma (reduced load)", reduced.stress * side * side)?,
+        wall_speed_cap: fixed(
+            "--wall-speed-cap (reduced)",
+            num.wall_speed_cap * reduced.time / reduced.d_min,
+        )?,
     };
     let model = Model::new(&spec).map_err(|e| InputError(format!("invalid scene: {e}")))?;
     let spec_values = SpecValues {
@@ -251,6 +268,7 @@ pub fn setup(
         skin: spec.skin,
         wall_mass: spec.wall_mass,
         wall_load: spec.wall_load,
+        wall_speed_cap: spec.wall_speed_cap,
     };
     let side_fx = side_fx.to_bits();
     let box_len = [side_fx, side_fx];

@@ -30,6 +30,8 @@ pub struct Sweep {
     pub force: bool,
     /// No progress lines.
     pub quiet: bool,
+    /// Directory name of each job; empty: `alpha-<α>` (or `alpha-<α>-seed-<s>`).
+    pub labels: Vec<String>,
 }
 
 /// Why a sweep stopped.
@@ -113,7 +115,7 @@ impl Sweep {
                 s.spawn(|| loop {
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     let Some(cfg) = self.jobs.get(k) else { break };
-                    let r = self.run_one(cfg, &packing_dir(&self.out, cfg, several), step_threads);
+                    let r = self.run_one(cfg, &self.dir_of(k, several), step_threads);
                     let failed = r.is_err();
                     if let Ok(mut slot) = results[k].lock() {
                         *slot = Some(r);
@@ -127,8 +129,8 @@ impl Sweep {
         let mut rows = Vec::new();
         let mut conn = Vec::new();
         let mut by_size = Vec::new();
-        for (cfg, slot) in self.jobs.iter().zip(results) {
-            let dir = packing_dir(&self.out, cfg, several);
+        for (k, (cfg, slot)) in self.jobs.iter().zip(results).enumerate() {
+            let dir = self.dir_of(k, several);
             let r = slot.into_inner().ok().flatten();
             let row = match r {
                 Some(r) => r?,
@@ -164,6 +166,13 @@ impl Sweep {
         )
         .map_err(io)?;
         Ok(rows)
+    }
+
+    fn dir_of(&self, k: usize, several_seeds: bool) -> PathBuf {
+        match self.labels.get(k) {
+            Some(label) => self.out.join(label),
+            None => packing_dir(&self.out, &self.jobs[k], several_seeds),
+        }
     }
 
     fn run_one(

@@ -30,6 +30,7 @@ pub extern "C" fn _start() -> ! {
         skin: polypack_core::Length::from_bits(1 << 29),
         wall_mass: polypack_core::Ratio::from_num(100),
         wall_load: polypack_core::Force::ZERO,
+        wall_speed_cap: polypack_core::Speed::ZERO,
     };
     core::hint::black_box(polypack_core::Model::new(&spec).is_ok());
     loop {}
