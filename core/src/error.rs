@@ -68,6 +68,14 @@ pub enum Error {
         /// Second particle, or `usize::MAX` for a wall.
         j: usize,
     },
+    /// A particle lies outside the cell the neighbour search can bin: x and y must be in
+    /// `[0, L)`, z within `±2^20 d_min`.
+    OutOfBox {
+        /// The particle.
+        particle: usize,
+        /// The axis (0, 1, 2 for x, y, z).
+        axis: usize,
+    },
 }
 
 impl fmt::Display for Error {
@@ -108,6 +116,11 @@ impl fmt::Display for Error {
                 "blow-up: particle {particle} speed {} exceeds the limit {} d_min/T",
                 crate::units::Speed::from_bits(speed_bits),
                 crate::units::Speed::from_bits(limit_bits)
+            ),
+            Error::OutOfBox { particle, axis } => write!(
+                f,
+                "particle {particle} lies outside the cell along {} (x and y must be in [0, L), z within 2^20 d_min)",
+                ["x", "y", "z"][axis.min(2)]
             ),
             Error::ExcessiveOverlap { i, j } => {
                 if j == usize::MAX {

@@ -151,8 +151,14 @@ impl Model {
         if spec.dt <= 0 {
             return Err(invalid("dt", "> 0"));
         }
-        if spec.skin <= 0 {
-            return Err(invalid("skin", "> 0"));
+        if spec.skin <= 0 || spec.skin.to_bits() > 1i64 << (LENGTH_FRAC + 12) {
+            return Err(invalid("skin", "> 0 and at most 4096 d_min"));
+        }
+        // Sides up to 2^20 d_min keep every coordinate sum and squared separation in range.
+        for side in [spec.box_x, spec.box_y] {
+            if side.to_bits() > 1i64 << (LENGTH_FRAC + 20) {
+                return Err(invalid("box", "x and y sides at most 2^20 d_min"));
+            }
         }
         if spec.damping < 0 {
             return Err(invalid("damping", ">= 0"));
@@ -371,6 +377,7 @@ impl Model {
 
     /// Grid cells needed (over all levels, plus one offset per level) for particles spread
     /// over a height `z_extent`.
+    /// Saturates at `usize::MAX` for grids no buffer could hold.
     pub fn grid_cells_needed(&self, z_extent: Length) -> usize {
         let mut total = 0usize;
         for l in 0..self.n_levels {
@@ -378,7 +385,11 @@ impl Model {
             let nx = (self.box_len[0] / h).max(1) as usize;
             let ny = (self.box_len[1] / h).max(1) as usize;
             let nz = (z_extent.to_bits().max(0) / h) as usize + 1;
-            total += nx * ny * nz + 1;
+            total = nx
+                .saturating_mul(ny)
+                .saturating_mul(nz)
+                .saturating_add(1)
+                .saturating_add(total);
         }
         total
     }
@@ -407,8 +418,10 @@ pub fn stable_dt_bound(spec: &ModelSpec<'_>) -> Result<Ratio, Error> {
     let n_w = area * 1155 / 1000; // Q32.32
     let mass = spec.wall_mass.to_bits().max(1) as i128;
     let sqrt_m = isqrt_ratio(mass).to_bits().max(1) as i128;
-    let inv = ((1i128 << 64) / mass) + ((1i128 << 64) / sqrt_m); // Q32.32
-    let omega2 = (n_w * inv) >> RATIO_FRAC; // Q32.32
+    // 1/M + 1/sqrt(M), Q32.32
+    let inv = ((1i128 << 64) / mass) + ((1i128 << 64) / sqrt_m);
+    // A huge box on a feather-light wall overflows even i128: its bound is then ~0 anyway.
+    let omega2 = n_w.checked_mul(inv).map_or(i128::MAX, |p| p >> RATIO_FRAC); // Q32.32
     let wall = if omega2 <= 0 {
         Ratio::MAX
     } else {

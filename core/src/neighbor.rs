@@ -179,7 +179,19 @@ impl<'a> NeighborList<'a> {
             });
         }
         let (mut z_lo, mut z_hi) = (i64::MAX, i64::MIN);
-        for x in positions {
+        let z_limit = 1i64 << (crate::units::LENGTH_FRAC + 20);
+        for (i, x) in positions.iter().enumerate() {
+            for axis in 0..2 {
+                if !(0..model.box_len[axis]).contains(&x[axis].to_bits()) {
+                    return Err(Error::OutOfBox { particle: i, axis });
+                }
+            }
+            if x[2].to_bits().unsigned_abs() > z_limit as u64 {
+                return Err(Error::OutOfBox {
+                    particle: i,
+                    axis: 2,
+                });
+            }
             z_lo = z_lo.min(x[2].to_bits());
             z_hi = z_hi.max(x[2].to_bits());
         }
@@ -199,7 +211,14 @@ impl<'a> NeighborList<'a> {
                 ],
                 offset: total,
             };
-            total += (g.n[0] * g.n[1] * g.n[2]) as usize;
+            // Cell indices are u32: a grid finer than that is a scene the search cannot bin.
+            total = (g.n[0] as u128 * g.n[1] as u128 * g.n[2] as u128)
+                .checked_add(total as u128)
+                .filter(|t| *t < u32::MAX as u128)
+                .ok_or(Error::InvalidParameter {
+                    name: "grid",
+                    allowed: "fewer than 2^32 cells (particles too small for the cell)",
+                })? as usize;
             self.st.grids[l] = g;
         }
         Self::check_len(Buffer::GridCells, total + 1, b.cell_start.len())?;

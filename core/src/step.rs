@@ -168,6 +168,7 @@ pub fn accumulate_forces<C: ClassMap>(
             provided: forces.len().min(velocities.len()),
         });
     }
+    check_state(model, velocities, wall)?;
     if model.damped() {
         forces_range::<C, true>(
             model, classes, positions, velocities, wall, neighbors, range, forces, damp,
@@ -177,6 +178,31 @@ pub fn accumulate_forces<C: ClassMap>(
             model, classes, positions, velocities, wall, neighbors, range, forces, damp,
         )
     }
+}
+
+/// Refuses a state the kernels' bounds do not cover (an imported or corrupted state; a
+/// stepped one always passes): speeds beyond the limit, a wall beyond `±2^20 d_min`.
+fn check_state(
+    model: &Model,
+    velocities: &[[Speed; 3]],
+    wall: &crate::state::TopWall,
+) -> Result<(), Error> {
+    let limit = model.speed_limit as u64;
+    for (i, v) in velocities.iter().enumerate() {
+        if let Some(s) = v.iter().find(|s| s.to_bits().unsigned_abs() > limit) {
+            return Err(blow_up(model, i, s.to_bits()));
+        }
+    }
+    if wall.vz.to_bits().unsigned_abs() > limit {
+        return Err(blow_up(model, NONE, wall.vz.to_bits()));
+    }
+    if wall.z.to_bits().unsigned_abs() > 1u64 << (LENGTH_FRAC + 20) {
+        return Err(Error::OutOfBox {
+            particle: NONE,
+            axis: 2,
+        });
+    }
+    Ok(())
 }
 
 /// The kernel of [`accumulate_forces`], monomorphised with and without the dashpot.

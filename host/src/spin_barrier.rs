@@ -1,14 +1,16 @@
-//! A reusable barrier that spins (then yields) instead of sleeping.
+//! A reusable barrier that spins briefly, then sleeps.
 //!
 //! The stepping threads meet three times per step; a step of a few thousand spheres takes a
 //! few hundred microseconds, and waking a thread parked on a condition variable costs tens of
-//! microseconds on a virtual machine. Spinning costs nothing while every thread has a core;
-//! yielding after a while keeps an oversubscribed machine (more threads than cores) moving.
+//! microseconds on a virtual machine, so waiters first spin. A waiter that has spun for a
+//! while (the machine has fewer free cores than threads, or the others have much more work)
+//! sleeps on a condition variable instead of burning the core another thread needs.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex, PoisonError};
 
-/// Spins before each yield while waiting.
-const SPINS_BEFORE_YIELD: u32 = 1 << 12;
+/// Spin iterations before a waiter goes to sleep (tens of microseconds).
+const SPINS: u32 = 1 << 11;
 
 /// A barrier for a fixed number of threads, reusable any number of times.
 #[derive(Debug)]
@@ -16,6 +18,8 @@ pub struct SpinBarrier {
     threads: usize,
     arrived: AtomicUsize,
     generation: AtomicUsize,
+    lock: Mutex<()>,
+    wake: Condvar,
 }
 
 impl SpinBarrier {
@@ -25,6 +29,8 @@ impl SpinBarrier {
             threads: threads.max(1),
             arrived: AtomicUsize::new(0),
             generation: AtomicUsize::new(0),
+            lock: Mutex::new(()),
+            wake: Condvar::new(),
         }
     }
 
@@ -34,17 +40,26 @@ impl SpinBarrier {
         let generation = self.generation.load(Ordering::Acquire);
         if self.arrived.fetch_add(1, Ordering::AcqRel) + 1 == self.threads {
             self.arrived.store(0, Ordering::Relaxed);
+            // Under the lock, so a waiter cannot check the generation, miss this increment
+            // and then sleep through the notification.
+            let guard = self.lock.lock().unwrap_or_else(PoisonError::into_inner);
             self.generation.fetch_add(1, Ordering::Release);
+            drop(guard);
+            self.wake.notify_all();
             return;
         }
-        let mut spins = 0u32;
-        while self.generation.load(Ordering::Acquire) == generation {
-            if spins < SPINS_BEFORE_YIELD {
-                spins += 1;
-                std::hint::spin_loop();
-            } else {
-                std::thread::yield_now();
+        for _ in 0..SPINS {
+            if self.generation.load(Ordering::Acquire) != generation {
+                return;
             }
+            std::hint::spin_loop();
+        }
+        let mut guard = self.lock.lock().unwrap_or_else(PoisonError::into_inner);
+        while self.generation.load(Ordering::Acquire) == generation {
+            guard = self
+                .wake
+                .wait(guard)
+                .unwrap_or_else(PoisonError::into_inner);
         }
     }
 }
