@@ -23,6 +23,10 @@ struct Golden {
     steps: u64,
     damping: f64,
     cap: f64,
+    /// Top-wall speed cap, m/s (0 = none). Only the α = 1 scene uses the default cap: at
+    /// α = 3 and 5 the smaller time step makes a capped wall need several times more steps
+    /// to reach the particles, which the debug-profile test cannot afford.
+    wall_speed_cap: f64,
     /// Contacts the final state must have (the literal-damping scene is still compacting:
     /// it pins the implicit dashpot path, not a finished packing).
     min_pairs: usize,
@@ -33,9 +37,10 @@ const SCENES: &[Golden] = &[
         name: "a1-capped",
         alpha: 1.0,
         particles: 300,
-        steps: 12_000,
+        steps: 35_000,
         damping: 1500.0,
         cap: 1.0,
+        wall_speed_cap: 3.0,
         min_pairs: 150,
     },
     Golden {
@@ -45,6 +50,7 @@ const SCENES: &[Golden] = &[
         steps: 40_000,
         damping: 1500.0,
         cap: 1.0,
+        wall_speed_cap: 0.0,
         min_pairs: 150,
     },
     Golden {
@@ -54,6 +60,7 @@ const SCENES: &[Golden] = &[
         steps: 100_000,
         damping: 1500.0,
         cap: 1.0,
+        wall_speed_cap: 0.0,
         min_pairs: 150,
     },
     Golden {
@@ -63,6 +70,7 @@ const SCENES: &[Golden] = &[
         steps: 100_000,
         damping: 1500.0,
         cap: 0.0,
+        wall_speed_cap: 0.0,
         min_pairs: 25,
     },
     Golden {
@@ -72,6 +80,7 @@ const SCENES: &[Golden] = &[
         steps: 40_000,
         damping: 0.0,
         cap: 0.0,
+        wall_speed_cap: 0.0,
         min_pairs: 25,
     },
 ];
@@ -89,6 +98,7 @@ fn replay_on(g: &Golden, threads: usize) -> (String, u64, usize, u64) {
     };
     let num = Numerics {
         damping_ratio_cap: g.cap,
+        wall_speed_cap: g.wall_speed_cap,
         ..Numerics::default()
     };
     let mut p = setup(&physics, g.alpha, g.particles, 1, &num).expect("setup");

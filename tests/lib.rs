@@ -9,5 +9,6 @@ mod fuzz_regressions;
 mod golden;
 mod neighbors;
 mod rng;
+mod stability;
 mod support;
 mod walls;

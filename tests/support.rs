@@ -35,6 +35,11 @@ impl Default for Scene {
 
 impl Scene {
     pub fn model(&self) -> Model {
+        self.spec().model().expect("valid test scene")
+    }
+
+    /// The scene's core inputs.
+    pub fn spec(&self) -> SpecValues {
         SpecValues {
             radii: self.radii.iter().map(|&r| Length::from_num(r)).collect(),
             masses: self.masses.iter().map(|&m| Ratio::from_num(m)).collect(),
@@ -48,8 +53,6 @@ impl Scene {
             wall_load: Force::from_num(self.load),
             wall_speed_cap: Speed::ZERO,
         }
-        .model()
-        .expect("valid test scene")
     }
 
     /// A simulation of particles at `pos` (reduced units) with velocities `vel`.

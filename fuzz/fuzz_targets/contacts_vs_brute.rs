@@ -9,7 +9,7 @@ use libfuzzer_sys::{fuzz_target, Corpus};
 use polypack_core::{
     count_contacts, Error, Force, Length, Model, ModelSpec, PerParticle, Ratio, Speed,
 };
-use polypack_fuzz::{brute_counts, ListBuffers};
+use polypack_fuzz::{brute_counts, is_capped_grid, ListBuffers};
 
 /// A scene: 10 classes with diameters in [1, α], α ≤ 20, up to 64 particles anywhere in the
 /// box (raw coordinates, so seams and cell boundaries are hit exactly).
@@ -56,7 +56,10 @@ fuzz_target!(|s: Scene| -> Corpus {
     let model = match Model::new(&spec) {
         Ok(m) => m,
         Err(Error::InvalidParameter { name: "box", .. }) => {
-            assert!(s.extra_x < 0 || s.extra_y < 0, "a wide enough box was refused");
+            assert!(
+                s.extra_x < 0 || s.extra_y < 0,
+                "a wide enough box was refused"
+            );
             return Corpus::Keep;
         }
         Err(e) => panic!("unexpected model error {e:?}"),
@@ -78,7 +81,12 @@ fuzz_target!(|s: Scene| -> Corpus {
     let mut bufs = ListBuffers::new(&model, n, Length::from_bits(h));
     let mut nl = bufs.list();
     let cm = PerParticle(&classes);
-    nl.build(&model, &cm, &pos).expect("build");
+    match nl.build(&model, &cm, &pos) {
+        Ok(()) => {}
+        // The harness caps the grid (see `ListBuffers::new`): a finer grid must be refused.
+        Err(e) if is_capped_grid(&e) => return Corpus::Keep,
+        Err(e) => panic!("build: {e:?}"),
+    }
     let (mut pc, mut wc) = (vec![0u16; n], vec![0u8; n]);
     // The top wall sits somewhere inside the column, so some particles poke through it.
     let wall_z = h - h / 4;

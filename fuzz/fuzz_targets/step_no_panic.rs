@@ -59,10 +59,16 @@ fuzz_target!(|c: Case| -> Corpus {
     let n = c.particles.len();
     let nc = c.classes.len() as u8;
     let classes: Vec<u8> = c.particles.iter().map(|p| p.0 % nc).collect();
-    let mut positions: Vec<[Length; 3]> =
-        c.particles.iter().map(|p| p.1.map(Length::from_bits)).collect();
-    let mut velocities: Vec<[Speed; 3]> =
-        c.particles.iter().map(|p| p.2.map(Speed::from_bits)).collect();
+    let mut positions: Vec<[Length; 3]> = c
+        .particles
+        .iter()
+        .map(|p| p.1.map(Length::from_bits))
+        .collect();
+    let mut velocities: Vec<[Speed; 3]> = c
+        .particles
+        .iter()
+        .map(|p| p.2.map(Speed::from_bits))
+        .collect();
     let mut wall = TopWall {
         z: Length::from_bits(c.wall.0),
         vz: Speed::from_bits(c.wall.1),

@@ -10,7 +10,7 @@ use libfuzzer_sys::{fuzz_target, Corpus};
 use polypack_core::{
     count_contacts, drift_particles, Force, Length, Model, ModelSpec, PerParticle, Ratio, Speed,
 };
-use polypack_fuzz::{brute_counts, ListBuffers};
+use polypack_fuzz::{brute_counts, is_capped_grid, ListBuffers};
 
 #[derive(Debug, Arbitrary)]
 struct Moves {
@@ -79,18 +79,23 @@ fuzz_target!(|m: Moves| -> Corpus {
     let to_speed = |v: i16| (i64::from(v) << 36).clamp(-(1 << 51), 1 << 51);
     let half_skin = (Length::from_num(skin).to_bits() / 2) as i128;
     for step in m.moves.iter().chain(std::iter::once(&Vec::new())) {
-        let rebuilt = nl.ensure(&model, &cm, &pos).expect("ensure");
+        let rebuilt = match nl.ensure(&model, &cm, &pos) {
+            Ok(r) => r,
+            Err(e) if is_capped_grid(&e) => return Corpus::Keep,
+            Err(e) => panic!("ensure: {e:?}"),
+        };
         let (mut pc, mut wc) = (vec![0u16; n], vec![0u8; n]);
         count_contacts(&model, &cm, &pos, z_extent, &nl, &mut pc, &mut wc, None).expect("census");
         let (pairs, walls) = brute_counts(&pos, &radius, [lx, ly], wall_z);
-        assert_eq!(pc, pairs, "Verlet list missed or invented a contact (rebuilt: {rebuilt})");
+        assert_eq!(
+            pc, pairs,
+            "Verlet list missed or invented a contact (rebuilt: {rebuilt})"
+        );
         assert_eq!(wc, walls, "wall contacts differ");
         if step.is_empty() {
             continue;
         }
-        let new_v: Vec<[i64; 3]> = (0..n)
-            .map(|i| step[i % step.len()].map(to_speed))
-            .collect();
+        let new_v: Vec<[i64; 3]> = (0..n).map(|i| step[i % step.len()].map(to_speed)).collect();
         let moved = drift_particles(&model, &new_v, &mut velocities, &mut pos, nl.reference());
         // Independently: has any particle gone more than half the skin (minimum image)?
         let far = pos.iter().zip(nl.reference()).any(|(x, r)| {
@@ -108,7 +113,10 @@ fuzz_target!(|m: Moves| -> Corpus {
             }
             d2 > half_skin * half_skin
         });
-        assert_eq!(moved, far, "rebuild decision differs from the displacement check");
+        assert_eq!(
+            moved, far,
+            "rebuild decision differs from the displacement check"
+        );
         if moved {
             nl.invalidate();
         }

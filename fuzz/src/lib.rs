@@ -1,7 +1,8 @@
 //! Shared parts of the fuzz targets: owned buffers for the core's neighbour search and an
 //! independent O(N²) contact census to compare it with.
 
-use polypack_core::{Length, Model, NeighborBuffers, NeighborList};
+use polypack_core::error::Buffer;
+use polypack_core::{Error, Length, Model, NeighborBuffers, NeighborList};
 
 /// Owned storage for one [`NeighborList`].
 #[derive(Debug)]
@@ -15,11 +16,14 @@ pub struct ListBuffers {
 }
 
 impl ListBuffers {
+    /// Most grid cells the harness provides, to keep each run small.
+    pub const MAX_GRID_CELLS: usize = 1 << 16;
+
     /// Buffers for `n` particles whose z lies within `z_extent` (a full list fits: n² entries),
     /// with at most 2^16 grid cells: a finer grid must come back as `BufferTooSmall`.
     pub fn new(model: &Model, n: usize, z_extent: Length) -> Self {
         ListBuffers {
-            cell_start: vec![0; model.grid_cells_needed(z_extent).min(1 << 16) + 1],
+            cell_start: vec![0; model.grid_cells_needed(z_extent).min(Self::MAX_GRID_CELLS) + 1],
             cell_items: vec![0; n],
             cell_of: vec![0; n],
             list_start: vec![0; n + 1],
@@ -76,4 +80,13 @@ pub fn brute_counts(
         walls[i] = u8::from(z < radius[i]) + u8::from(z + radius[i] > wall_z);
     }
     (pairs, walls)
+}
+
+/// Whether `e` is the correct refusal of a grid finer than [`ListBuffers`] provides.
+pub fn is_capped_grid(e: &Error) -> bool {
+    matches!(
+        e,
+        Error::BufferTooSmall { buffer: Buffer::GridCells, needed, provided }
+            if needed > provided && *provided == ListBuffers::MAX_GRID_CELLS + 1
+    )
 }

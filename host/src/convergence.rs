@@ -74,9 +74,11 @@ pub fn ladder(base: &RunConfig) -> Vec<Rung> {
         });
     }
     add("drag", "0.01".into(), &|c| c.numerics.drag = 0.01);
-    add("wall_speed_cap", "2".into(), &|c| {
-        c.numerics.wall_speed_cap = 2.0
-    });
+    for v in [1.5, 0.0] {
+        add("wall_speed_cap", format!("{v}"), &move |c| {
+            c.numerics.wall_speed_cap = v
+        });
+    }
     add("wall_mass_ratio", "1".into(), &|c| {
         c.numerics.wall_mass_ratio = 1.0
     });

@@ -38,7 +38,7 @@ impl Default for Numerics {
             gas_fraction: placement::GAS_FRACTION,
             damping_ratio_cap: 1.0,
             drag: 0.0,
-            wall_speed_cap: 0.0,
+            wall_speed_cap: 3.0,
         }
     }
 }
@@ -226,7 +226,8 @@ pub fn setup(
     let d_max = d.iter().copied().fold(1.0, f64::max);
     let min_side = 2.0 * (d_max + num.skin) * 1.001;
     let side = libm::cbrt(vol / EXPECTED_FRACTION).max(min_side);
-    let height = vol / (num.gas_fraction * side * side);
+    // At least two largest diameters, so the tiniest systems (N = 1, a single layer) fit too.
+    let height = (vol / (num.gas_fraction * side * side)).max(2.0 * d_max);
     let dt = num.dt_factor * reduced.contact_time();
     let wall_mass = num.wall_mass_ratio * total_mass;
 

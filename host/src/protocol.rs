@@ -176,15 +176,16 @@ pub fn compact(
     let start = Instant::now();
     let start_step = p.sim.steps;
     let mut checks = 0u64;
+    // Contact changes at the latest check (the watch already holds its counts).
+    let mut last_changes = 0u64;
     loop {
         let step = p.sim.steps;
         if step >= stop.max_steps {
-            let counts = contact_numbers(p).map_err(|error| RunError::Core { step, error })?;
             return Err(RunError::NotConverged {
                 steps: step,
                 phi: p.phi(),
                 ke_ratio: ke_ratio(p),
-                changes: changes(&watch.prev_counts, &counts),
+                changes: last_changes,
             });
         }
         let n = stop.check_every.min(stop.max_steps - step);
@@ -200,6 +201,7 @@ pub fn compact(
         let phi = p.phi();
         let ke = ke_ratio(p);
         let ch = changes(&watch.prev_counts, &counts);
+        last_changes = ch;
         let ok = ke < stop.ke_tol
             && (phi - watch.prev_phi).abs() < stop.phi_tol
             && (ch as f64) <= stop.net_tol * p.sim.len() as f64;
