@@ -273,3 +273,80 @@ fn table1_prints_the_papers_minimum_particle_numbers() {
     assert_eq!(r.code, 0);
     assert_eq!(r.stdout, "alpha,classes,min_per_class,np_min\n1,1,50,-\n2,10,50,1582\n3,10,50,3468\n4,10,50,6378\n5,10,50,10549\n");
 }
+
+/// Set in a child copy of this test binary: the `host` arguments it runs (tab-separated).
+const CHILD_ARGS: &str = "POLYPACK_TEST_HOST_ARGS";
+
+/// Runs `host` with [`CHILD_ARGS`] when this binary was started as a child by
+/// [`a_killed_sweep_rerun_gives_the_uninterrupted_bits`]; otherwise does nothing.
+#[test]
+fn child_host_process() {
+    if let Ok(args) = std::env::var(CHILD_ARGS) {
+        let o = host(&args.split('\t').collect::<Vec<_>>());
+        std::process::exit(i32::from(o.code));
+    }
+}
+
+/// The state hash of every row of a sweep's summary.
+fn hashes(out: &Path) -> Vec<String> {
+    let rows = polypack_host::sweep::read_rows(&out.join("summary.csv")).expect("summary");
+    rows.iter()
+        .map(|r| r.last().cloned().unwrap_or_default())
+        .collect()
+}
+
+/// A sweep whose process is killed (SIGKILL, no chance to clean up) after its first
+/// checkpoint, then rerun, ends in the same bits as an uninterrupted sweep.
+#[test]
+fn a_killed_sweep_rerun_gives_the_uninterrupted_bits() {
+    let whole = tmp("kill-ref");
+    let cut = tmp("kill-cut");
+    let args = |out: &Path| {
+        let mut a = vec![
+            "sweep".to_string(),
+            "--alpha".into(),
+            "1,2".into(),
+            "--out".into(),
+            out.to_str().unwrap().into(),
+        ];
+        a.extend(SMALL.iter().map(|s| s.to_string()));
+        a
+    };
+    let full = host(&args(&whole).iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(full.code, 0, "{}", full.stderr);
+
+    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "cli::child_host_process", "--nocapture"])
+        .env(CHILD_ARGS, args(&cut).join("\t"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn the child");
+    let checkpoint = cut.join("alpha-1/checkpoint.bin");
+    let start = std::time::Instant::now();
+    while !checkpoint.exists() {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the child finished before its first checkpoint: make the scene bigger"
+        );
+        assert!(start.elapsed().as_secs() < 120, "no checkpoint after 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    child.kill().expect("kill");
+    child.wait().expect("reap");
+    // The first checkpoint comes at 20 of the 100+ checks of α = 1: it was cut mid-run.
+    assert!(
+        !cut.join("alpha-1/result.csv").exists(),
+        "alpha 1 had finished before the kill"
+    );
+
+    let rerun = host(&args(&cut).iter().map(String::as_str).collect::<Vec<_>>());
+    assert_eq!(rerun.code, 0, "{}", rerun.stderr);
+    assert_eq!(
+        hashes(&cut),
+        hashes(&whole),
+        "state hashes after kill and rerun"
+    );
+    let _ = fs::remove_dir_all(&whole);
+    let _ = fs::remove_dir_all(&cut);
+}
