@@ -69,6 +69,14 @@ pub enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// Redraw the figures (SVG, into DIR/figures/) from the CSV files of a run or sweep.
+    Figures {
+        /// Output directory of a finished `host run` or `host sweep`.
+        dir: PathBuf,
+        /// Size ratio of Fig. 5 (P_dc); default: the largest in the sweep.
+        #[arg(long)]
+        pdc_alpha: Option<f64>,
+    },
     /// Print the paper's Table 1 (minimum particle numbers) as CSV.
     Table1,
 }
@@ -230,6 +238,7 @@ where
             stdout.push_str(&table1());
             Ok(())
         }
+        Command::Figures { dir, pdc_alpha } => figures(&dir, pdc_alpha, false),
         Command::Run {
             alpha,
             seed,
@@ -333,10 +342,27 @@ fn run(sweep: Sweep, threads: usize, stdout: &mut String) -> Result<(), SweepErr
             "--threads = 0 is not allowed: must be at least 1".into(),
         )));
     }
+    let (out, quiet) = (sweep.out.clone(), sweep.quiet);
     let rows = sweep.run_parallel(threads)?;
+    figures(&out, None, quiet)?;
     let _ = writeln!(stdout, "{}", crate::report::SUMMARY_HEADER.join(","));
     for r in rows {
         let _ = writeln!(stdout, "{}", r.join(","));
+    }
+    Ok(())
+}
+
+/// Draws the figures of `dir`; a missing or malformed CSV is bad input (exit code 2).
+fn figures(dir: &std::path::Path, pdc_alpha: Option<f64>, quiet: bool) -> Result<(), SweepError> {
+    let written = crate::figures::draw_all(dir, pdc_alpha)
+        .map_err(|e| SweepError::Input(InputError(e.to_string())))?;
+    if !quiet {
+        let place = written
+            .first()
+            .and_then(|p| p.parent())
+            .unwrap_or(dir)
+            .display();
+        eprintln!("figures: {} SVG files in {place}", written.len());
     }
     Ok(())
 }

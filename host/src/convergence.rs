@@ -215,6 +215,7 @@ pub fn run(
     let table = table(&rungs, &measured);
     atomic::write_csv(&out.join("convergence.csv"), HEADER, &table)
         .map_err(|e| SweepError::Run(format!("writing convergence.csv: {e}")))?;
+    crate::figures::convergence_charts(&out).map_err(|e| SweepError::Run(e.to_string()))?;
     let mut text = atomic::csv_bytes(HEADER, &table)
         .map(|b| String::from_utf8_lossy(&b).into_owned())
         .map_err(|e| SweepError::Run(e.to_string()))?;

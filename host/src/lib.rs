@@ -6,6 +6,7 @@ pub mod atomic;
 pub mod cli;
 pub mod config;
 pub mod convergence;
+pub mod figures;
 pub mod packing;
 pub mod parallel;
 pub mod placement;
