@@ -7,6 +7,7 @@ pub mod cli;
 pub mod config;
 pub mod convergence;
 pub mod figures;
+pub mod lammps;
 pub mod packing;
 pub mod parallel;
 pub mod placement;
