@@ -4,7 +4,9 @@
 //! `results/quick/` when the README's quick sweep has run, else cached under
 //! `target/polypack-bench/`, built on first use: minutes), tiled 3 × 3 across the periodic
 //! plane to 27,000 spheres, so every particle sits in a real jammed environment.
-//! Run: `cargo bench --bench step` (ids `step::alpha1`, `step::alpha5`, `rebuild::alpha1`, ...).
+//! Run: `cargo bench --bench step` (ids `step/alpha1`, `step-2-threads/alpha1`,
+//! `rebuild/alpha1`, `contacts/alpha1`, ..., and `scaling/N` for α = 1 at N = 3,000 to
+//! 972,000: the cost per particle-step should not grow with N).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use polypack_host::packing::{setup, tile, Numerics, Packing};
@@ -16,7 +18,8 @@ const BASE: usize = 3000;
 const TILE: usize = 3;
 const STEPS: u64 = 20;
 
-fn fixture(alpha: f64) -> Packing {
+/// The dense `BASE`-sphere packing at `alpha`.
+fn base(alpha: f64) -> Packing {
     let num = Numerics::default();
     let mut p = setup(&Physics::default(), alpha, BASE, 1, &num).expect("setup");
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/polypack-bench");
@@ -53,7 +56,12 @@ fn fixture(alpha: f64) -> Packing {
             std::fs::write(&file, checkpoint_bytes(&p, &Watch::default())).expect("cache");
         }
     }
-    let mut t = tile(&p, TILE).expect("tile");
+    p
+}
+
+/// [`base`] tiled `k × k`, after one warm-up step (which builds the neighbour list).
+fn tiled(p: &Packing, k: usize) -> Packing {
+    let mut t = tile(p, k).expect("tile");
     t.sim.run(1).expect("warm-up step");
     t
 }
@@ -65,7 +73,8 @@ fn benches(c: &mut Criterion) {
         .map(|s| s.split(',').filter_map(|a| a.trim().parse().ok()).collect())
         .unwrap_or_else(|| vec![1.0, 3.0, 5.0]);
     for alpha in alphas {
-        let mut p = fixture(alpha);
+        let dense = base(alpha);
+        let mut p = tiled(&dense, TILE);
         let n = p.sim.len() as u64;
         let census = p.sim.census().expect("census");
         eprintln!(
@@ -98,7 +107,38 @@ fn benches(c: &mut Criterion) {
             b.iter(|| p.sim.rebuild_neighbors().expect("rebuild"))
         });
         g.finish();
+        let mut g = c.benchmark_group("contacts");
+        g.sample_size(10);
+        g.throughput(Throughput::Elements(n));
+        g.bench_function(format!("alpha{alpha}"), |b| {
+            b.iter(|| p.sim.census().expect("census"))
+        });
+        g.finish();
+        if alpha == 1.0 {
+            scaling(c, &dense);
+        }
     }
+}
+
+/// Cost per particle-step against N: the 3000-sphere packing tiled 1, 3, 6 and 18 times per
+/// side (3,000 to 972,000 spheres).
+fn scaling(c: &mut Criterion, dense: &Packing) {
+    let mut g = c.benchmark_group("scaling");
+    g.sample_size(10);
+    for k in [1, 3, 6, 18] {
+        let mut p = tiled(dense, k);
+        let n = p.sim.len() as u64;
+        eprintln!(
+            "scaling: {n} spheres, {:.0} bytes per sphere",
+            p.sim.bytes_per_particle()
+        );
+        let steps = (STEPS * 27_000 / n).max(1);
+        g.throughput(Throughput::Elements(n * steps));
+        g.bench_function(format!("{n}"), |b| {
+            b.iter(|| p.sim.run(steps).expect("steps"))
+        });
+    }
+    g.finish();
 }
 
 criterion_group!(step, benches);
