@@ -350,3 +350,77 @@ fn a_killed_sweep_rerun_gives_the_uninterrupted_bits() {
     let _ = fs::remove_dir_all(&whole);
     let _ = fs::remove_dir_all(&cut);
 }
+
+/// `host config --default` prints a file `--config` reads; a packing's own config.toml
+/// reruns it to the same bits; flags override the file; a bad key names file and line.
+#[test]
+fn config_files_rerun_exactly_and_flags_override_them() {
+    let dir = tmp("config");
+    fs::create_dir_all(&dir).unwrap();
+    let printed = host(&["config", "--default"]);
+    assert_eq!(printed.code, 0);
+    let file = dir.join("default.toml");
+    fs::write(&file, &printed.stdout).unwrap();
+    // The printed defaults change nothing: the same packing as without --config.
+    let plain = dir.join("plain");
+    let mut a = vec!["run", "--alpha", "1", "--out", plain.to_str().unwrap()];
+    a.extend_from_slice(SMALL);
+    let first = host(&a);
+    assert_eq!(first.code, 0, "{}", first.stderr);
+    let via = dir.join("via");
+    let mut b = vec!["run", "--config", file.to_str().unwrap()];
+    b.extend_from_slice(&["--alpha", "1", "--out", via.to_str().unwrap()]);
+    b.extend_from_slice(SMALL);
+    let second = host(&b);
+    assert_eq!(second.code, 0, "{}", second.stderr);
+    let cfg = |d: &Path| fs::read_to_string(d.join("alpha-1/config.toml")).unwrap();
+    assert_eq!(cfg(&via), cfg(&plain), "the default file changed the job");
+    // A packing's own config.toml reruns it exactly, α, N and stop criterion included.
+    let again = dir.join("again");
+    let own = plain.join("alpha-1/config.toml");
+    let c = host(&[
+        "run",
+        "--config",
+        own.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+        "--force",
+        "--quiet",
+    ]);
+    assert_eq!(c.code, 0, "{}", c.stderr);
+    assert_eq!(cfg(&again), cfg(&plain));
+    let hash = |o: &str| o.trim_end().rsplit(',').next().unwrap_or("").to_string();
+    assert_eq!(hash(&c.stdout), hash(&first.stdout), "same state hash");
+    // A flag wins over the file.
+    let over = dir.join("over");
+    let mut d = vec!["run", "--config", own.to_str().unwrap(), "--sigma", "1e5"];
+    d.extend_from_slice(&[
+        "--out",
+        over.to_str().unwrap(),
+        "--max-steps",
+        "10",
+        "--quiet",
+    ]);
+    let _ = host(&d);
+    let text = cfg(&over);
+    assert!(text.contains("sigma = 100000.0"), "{text}");
+    assert!(text.contains("particles = 150"), "file value kept: {text}");
+    // A bad key: exit code 2, file and line named, nothing run.
+    let bad = dir.join("bad.toml");
+    fs::write(&bad, "alpha = 2\n[numerics]\ndt = 0.1\n").unwrap();
+    let o = host(&[
+        "run",
+        "--config",
+        bad.to_str().unwrap(),
+        "--out",
+        dir.join("x").to_str().unwrap(),
+    ]);
+    assert_eq!(o.code, 2);
+    assert!(
+        o.stderr
+            .contains("bad.toml line 3: unknown key `dt` in [numerics]"),
+        "{}",
+        o.stderr
+    );
+    let _ = fs::remove_dir_all(&dir);
+}

@@ -24,7 +24,9 @@ fn main() -> Result<(), String> {
             .ok_or(format!("{key} missing in {dir}/config.toml"))
     };
     let alpha: f64 = field("alpha")?.parse().map_err(|e| format!("alpha: {e}"))?;
-    let n: usize = field("particles")?.parse().map_err(|e| format!("particles: {e}"))?;
+    let n: usize = field("particles")?
+        .parse()
+        .map_err(|e| format!("particles: {e}"))?;
     let seed: u64 = field("seed")?.parse().map_err(|e| format!("seed: {e}"))?;
     let physics = Physics::default();
     let num = Numerics::default();

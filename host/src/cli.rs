@@ -7,7 +7,8 @@ use crate::scene::{self, Physics};
 use crate::scene::{class_diameters, min_class_counts, np_min, InputError, CLASSES, MIN_PER_CLASS};
 use crate::spec;
 use crate::sweep::{Sweep, SweepError};
-use clap::{Args, Parser, Subcommand};
+use clap::parser::ValueSource;
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::ffi::OsString;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -77,6 +78,12 @@ pub enum Command {
         #[arg(long)]
         pdc_alpha: Option<f64>,
     },
+    /// Print a configuration file: every key of a packing with its default and meaning.
+    Config {
+        /// Print the defaults (the only form so far).
+        #[arg(long)]
+        default: bool,
+    },
     /// Print the paper's Table 1 (minimum particle numbers) as CSV.
     Table1,
 }
@@ -100,6 +107,10 @@ pub struct Common {
     /// No progress lines on stderr.
     #[arg(long)]
     pub quiet: bool,
+    /// Configuration file (TOML, as `host config --default` prints or a packing's
+    /// config.toml); flags given on the command line override it.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
     /// Normal stiffness k_n, N/m.
     #[arg(long, default_value_t = 1e6)]
     pub kn: f64,
@@ -159,8 +170,27 @@ pub struct Common {
 }
 
 impl Common {
-    /// The configuration of one packing.
-    pub fn config(&self, alpha: f64, seed: u64) -> RunConfig {
+    /// The configuration of one packing: the flags, then the `--config` file's values for
+    /// every key whose flag was not given (`explicit`: ids of flags on the command line).
+    pub fn config(
+        &self,
+        alpha: f64,
+        seed: u64,
+        explicit: &[String],
+    ) -> Result<RunConfig, InputError> {
+        let mut c = self.flag_config(alpha, seed);
+        if let Some(path) = &self.config {
+            let file = crate::config_file::read(path)?;
+            file.apply_unless(&mut c, |key| explicit.iter().any(|e| e == key));
+            if !explicit.iter().any(|e| e == "d_max") && !file.has("physics", "d_max") {
+                c.physics.d_max = scene::default_d_max(c.physics.stiffness, c.physics.stress);
+            }
+        }
+        Ok(c)
+    }
+
+    /// The configuration from the flags alone.
+    fn flag_config(&self, alpha: f64, seed: u64) -> RunConfig {
         RunConfig {
             alpha,
             particles: self.particles,
@@ -212,7 +242,10 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    let cli = match Cli::try_parse_from(args) {
+    let parsed = Cli::command()
+        .try_get_matches_from(args)
+        .and_then(|m| Cli::from_arg_matches(&m).map(|c| (c, m)));
+    let (cli, matches) = match parsed {
         Ok(c) => c,
         Err(e) => {
             let code = if e.use_stderr() { 2 } else { 0 };
@@ -232,8 +265,22 @@ where
             };
         }
     };
+    // Flags given on the command line win over a --config file.
+    let explicit: Vec<String> = matches
+        .subcommand()
+        .map(|(_, m)| {
+            m.ids()
+                .filter(|id| m.value_source(id.as_str()) == Some(ValueSource::CommandLine))
+                .map(|id| id.to_string())
+                .collect()
+        })
+        .unwrap_or_default();
     let mut stdout = String::new();
     let result = match cli.command {
+        Command::Config { default: _ } => {
+            stdout.push_str(&default_config());
+            Ok(())
+        }
         Command::Table1 => {
             stdout.push_str(&table1());
             Ok(())
@@ -243,25 +290,27 @@ where
             alpha,
             seed,
             common,
-        } => {
-            let jobs = vec![common.config(alpha, seed)];
-            run(
-                Sweep {
-                    jobs,
-                    out: common.out.clone(),
-                    force: common.force,
-                    quiet: common.quiet,
-                    labels: Vec::new(),
-                },
-                common.threads,
-                &mut stdout,
-            )
-        }
+        } => common
+            .config(alpha, seed, &explicit)
+            .map_err(SweepError::Input)
+            .and_then(|c| {
+                run(
+                    Sweep {
+                        jobs: vec![c],
+                        out: common.out.clone(),
+                        force: common.force,
+                        quiet: common.quiet,
+                        labels: Vec::new(),
+                    },
+                    common.threads,
+                    &mut stdout,
+                )
+            }),
         Command::Sweep {
             alpha,
             seeds,
             common,
-        } => jobs(&alpha, &seeds, &common)
+        } => jobs(&alpha, &seeds, &common, &explicit)
             .map_err(SweepError::Input)
             .and_then(|s| run(s, common.threads, &mut stdout)),
         Command::Convergence {
@@ -274,14 +323,19 @@ where
                     "--threads = 0 is not allowed: must be at least 1".into(),
                 )))
             } else {
-                crate::convergence::run(
-                    &common.config(alpha, seed),
-                    common.out.clone(),
-                    common.force,
-                    common.quiet,
-                    common.threads,
-                )
-                .map(|t| stdout.push_str(&t))
+                common
+                    .config(alpha, seed, &explicit)
+                    .map_err(SweepError::Input)
+                    .and_then(|c| {
+                        crate::convergence::run(
+                            &c,
+                            common.out.clone(),
+                            common.force,
+                            common.quiet,
+                            common.threads,
+                        )
+                    })
+                    .map(|t| stdout.push_str(&t))
             }
         }
     };
@@ -318,13 +372,21 @@ pub fn table1() -> String {
     s
 }
 
-fn jobs(alpha: &str, seeds: &str, common: &Common) -> Result<Sweep, InputError> {
+fn jobs(
+    alpha: &str,
+    seeds: &str,
+    common: &Common,
+    explicit: &[String],
+) -> Result<Sweep, InputError> {
     let alphas = spec::alphas(alpha)?;
     let seeds = spec::seeds(seeds)?;
+    // A sweep's α and seeds are its lists: a file's alpha and seed do not apply.
+    let mut explicit = explicit.to_vec();
+    explicit.extend(["alpha".to_string(), "seed".to_string()]);
     let mut jobs = Vec::new();
     for &a in &alphas {
         for &s in &seeds {
-            jobs.push(common.config(a, s));
+            jobs.push(common.config(a, s, &explicit)?);
         }
     }
     Ok(Sweep {
@@ -365,4 +427,16 @@ fn figures(dir: &std::path::Path, pdc_alpha: Option<f64>, quiet: bool) -> Result
         eprintln!("figures: {} SVG files in {place}", written.len());
     }
     Ok(())
+}
+
+/// The default configuration as a commented TOML file for `--config`.
+pub fn default_config() -> String {
+    let mut s = String::from(
+        "# polypack configuration: `host run --config FILE` (flags on the command line win).\n\
+         # Every key is optional; a missing one takes the default shown here. In a sweep, alpha\n\
+         # and seed come from --alpha and --seeds. Units: SI. d_max defaults to\n\
+         # 1e-3 kn / (4 sigma), so that delta_max / d_max ~ 1e-3.\n",
+    );
+    s.push_str(&RunConfig::default().to_toml());
+    s
 }

@@ -24,6 +24,20 @@ pub struct RunConfig {
     pub stop: StopCriterion,
 }
 
+impl Default for RunConfig {
+    /// The defaults of `host run`: α = 1, 25,000 particles, seed 1, Table 2, default numerics.
+    fn default() -> Self {
+        RunConfig {
+            alpha: 1.0,
+            particles: 25_000,
+            seed: 1,
+            physics: Physics::default(),
+            numerics: Numerics::default(),
+            stop: StopCriterion::default(),
+        }
+    }
+}
+
 impl RunConfig {
     /// TOML text; floats in Rust's shortest round-trip form, so reading it back is exact.
     pub fn to_toml(&self) -> String {

@@ -5,6 +5,7 @@ pub mod analysis;
 pub mod atomic;
 pub mod cli;
 pub mod config;
+pub mod config_file;
 pub mod convergence;
 pub mod figures;
 pub mod lammps;
