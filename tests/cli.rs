@@ -132,6 +132,24 @@ fn small_sweep_writes_the_output_contract_and_resumes() {
         mtime,
         "recomputed instead of skipping"
     );
+    // The bulky outputs of a finished packing (not committed) come back from its final
+    // checkpoint, the same bytes, without stepping further.
+    let particles = fs::read(out.join("alpha-2/particles.csv")).unwrap();
+    let contacts = fs::read(out.join("alpha-2/contacts.csv")).unwrap();
+    for f in [
+        "particles.csv",
+        "contacts.csv",
+        "snapshot.vtk",
+        "snapshot.xyz",
+    ] {
+        fs::remove_file(out.join("alpha-2").join(f)).unwrap();
+    }
+    let third = host(&args);
+    assert_eq!(third.code, 0, "{}", third.stderr);
+    assert_eq!(fs::read_to_string(out.join("summary.csv")).unwrap(), rows);
+    assert!(fs::read(out.join("alpha-2/particles.csv")).unwrap() == particles);
+    assert!(fs::read(out.join("alpha-2/contacts.csv")).unwrap() == contacts);
+    assert!(out.join("alpha-2/snapshot.vtk").exists());
     let _ = fs::remove_dir_all(&out);
 }
 

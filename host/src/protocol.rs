@@ -178,6 +178,10 @@ pub fn compact(
     let mut checks = 0u64;
     // Contact changes at the latest check (the watch already holds its counts).
     let mut last_changes = 0u64;
+    if watch.calm >= stop.window {
+        // Restored from the checkpoint of a finished packing: it is finished, not one check on.
+        return Ok(());
+    }
     loop {
         let step = p.sim.steps;
         if step >= stop.max_steps {

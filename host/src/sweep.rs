@@ -195,7 +195,9 @@ impl Sweep {
             }
             atomic::write(&cfg_path, toml.as_bytes()).map_err(io)?;
         }
-        if same_job && result.exists() {
+        // A finished packing is skipped, unless its bulky outputs (not committed) are gone:
+        // then its final checkpoint is restored and they are written again, the same bits.
+        if same_job && result.exists() && dir.join("particles.csv").exists() {
             let rows = read_rows(&result).map_err(io)?;
             if let Some(r) = rows.into_iter().next() {
                 if !self.quiet {
@@ -246,6 +248,7 @@ impl Sweep {
                 eprintln!("{pr}");
             }
         };
+        let finished_before = watch.calm >= cfg.stop.window;
         compact(
             &mut p,
             &cfg.stop,
@@ -255,8 +258,14 @@ impl Sweep {
             &mut progress,
         )
         .map_err(|e| SweepError::Run(format!("alpha {} seed {}: {e}", cfg.alpha, cfg.seed)))?;
-        save(&p, &watch).map_err(io)?;
-        let done = finish(&mut p, dir, wall_before + start.elapsed().as_secs_f64()).map_err(io)?;
+        // Regenerating the outputs of a finished packing adds nothing to its compaction time.
+        let wall = if finished_before {
+            wall_before
+        } else {
+            save(&p, &watch).map_err(io)?;
+            wall_before + start.elapsed().as_secs_f64()
+        };
+        let done = finish(&mut p, dir, wall).map_err(io)?;
         if !self.quiet {
             eprintln!(
                 "alpha {} seed {}: done in {} steps, phi {:.4} z_mech {:.3} hash {:016x}",
