@@ -442,3 +442,25 @@ fn config_files_rerun_exactly_and_flags_override_them() {
     );
     let _ = fs::remove_dir_all(&dir);
 }
+
+/// The CLI habits: `--version`, `--help` with examples, shell completions.
+#[test]
+fn version_help_and_completions() {
+    let v = host(&["--version"]);
+    assert_eq!(v.code, 0);
+    assert!(v.stdout.contains(env!("CARGO_PKG_VERSION")), "{}", v.stdout);
+    let h = host(&["--help"]);
+    assert_eq!(h.code, 0);
+    assert!(h.stdout.contains("Examples:") && h.stdout.contains("host sweep --alpha 1..5"));
+    for shell in ["bash", "zsh", "fish"] {
+        let c = host(&["completions", shell]);
+        assert_eq!(c.code, 0, "{shell}: {}", c.stderr);
+        assert!(
+            c.stdout.contains("sweep") && c.stdout.contains("wall-speed-cap"),
+            "{shell}"
+        );
+    }
+    let bad = host(&["completions", "tcsh"]);
+    assert_eq!(bad.code, 2);
+    assert!(bad.stderr.contains("tcsh"), "{}", bad.stderr);
+}

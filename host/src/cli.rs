@@ -84,6 +84,11 @@ pub enum Command {
         #[arg(long)]
         default: bool,
     },
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
     /// Print the paper's Table 1 (minimum particle numbers) as CSV.
     Table1,
 }
@@ -277,6 +282,12 @@ where
         .unwrap_or_default();
     let mut stdout = String::new();
     let result = match cli.command {
+        Command::Completions { shell } => {
+            let mut buf = Vec::new();
+            clap_complete::generate(shell, &mut Cli::command(), "host", &mut buf);
+            stdout.push_str(&String::from_utf8_lossy(&buf));
+            Ok(())
+        }
         Command::Config { default: _ } => {
             stdout.push_str(&default_config());
             Ok(())
