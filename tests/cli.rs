@@ -464,3 +464,91 @@ fn version_help_and_completions() {
     assert_eq!(bad.code, 2);
     assert!(bad.stderr.contains("tcsh"), "{}", bad.stderr);
 }
+
+/// Summary rows without the wall time (the one column that differs between runs).
+fn without_wall_time(path: &Path) -> Vec<String> {
+    let text = fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = header.iter().position(|h| *h == "wall_time_s").unwrap();
+    lines
+        .map(|l| {
+            l.split(',')
+                .enumerate()
+                .filter(|(k, _)| *k != col)
+                .map(|(_, f)| f)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
+}
+
+/// `--shard 1/2` and `--shard 2/2` run disjoint halves; `host merge` joins them into the
+/// files of a single-process sweep (same bits; only wall times differ).
+#[test]
+fn sharded_sweep_merges_into_the_single_process_sweep() {
+    let root = tmp("shards");
+    let one = root.join("one");
+    let sweep = |out: &Path, shard: Option<&str>| {
+        let mut a = vec!["sweep", "--alpha", "1,2", "--seeds", "1,2", "--out"];
+        a.push(out.to_str().unwrap());
+        if let Some(s) = shard {
+            a.extend_from_slice(&["--shard", s]);
+        }
+        a.extend_from_slice(SMALL);
+        let o = host(&a);
+        assert_eq!(o.code, 0, "{}", o.stderr);
+    };
+    sweep(&one, None);
+    let (s1, s2) = (root.join("s1"), root.join("s2"));
+    sweep(&s1, Some("1/2"));
+    sweep(&s2, Some("2/2"));
+    assert_eq!(without_wall_time(&s1.join("summary.csv")).len(), 2);
+    let merged = root.join("merged");
+    let m = host(&[
+        "merge",
+        "--quiet",
+        "--out",
+        merged.to_str().unwrap(),
+        s2.to_str().unwrap(),
+        s1.to_str().unwrap(),
+    ]);
+    assert_eq!(m.code, 0, "{}", m.stderr);
+    assert_eq!(
+        without_wall_time(&merged.join("summary.csv")),
+        without_wall_time(&one.join("summary.csv"))
+    );
+    for f in [
+        "connectivity.csv",
+        "connectivity_by_size.csv",
+        "alpha-2-seed-1/particles.csv",
+        "alpha-1-seed-2/contacts.csv",
+        "alpha-1-seed-2/checkpoint.bin",
+    ] {
+        assert!(
+            fs::read(merged.join(f)).unwrap() == fs::read(one.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    assert!(merged.join("figures/fig3_phi.svg").exists());
+    // The same packing in two shards is refused.
+    let twice = host(&[
+        "merge",
+        "--out",
+        root.join("bad").to_str().unwrap(),
+        s1.to_str().unwrap(),
+        s1.to_str().unwrap(),
+    ]);
+    assert_eq!(twice.code, 2);
+    assert!(twice.stderr.contains("in two shards"), "{}", twice.stderr);
+    let bad = host(&[
+        "sweep",
+        "--shard",
+        "3/2",
+        "--out",
+        root.join("x").to_str().unwrap(),
+    ]);
+    assert_eq!(bad.code, 2);
+    assert!(bad.stderr.contains("--shard"), "{}", bad.stderr);
+    let _ = fs::remove_dir_all(&root);
+}

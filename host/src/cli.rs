@@ -52,6 +52,10 @@ pub enum Command {
         /// Seeds: S, A..B or a,b,c.
         #[arg(long, default_value = "1")]
         seeds: String,
+        /// Run only share I of N of the packings (I = 1..N; packing k of the sweep's order goes
+        /// to share k mod N + 1); `host merge` joins the shares' directories.
+        #[arg(long)]
+        shard: Option<String>,
         /// Shared options.
         #[command(flatten)]
         common: Common,
@@ -83,6 +87,18 @@ pub enum Command {
         /// Print the defaults (the only form so far).
         #[arg(long)]
         default: bool,
+    },
+    /// Join the output directories of `host sweep --shard I/N` runs into one sweep directory.
+    Merge {
+        /// Output directory of the merged sweep.
+        #[arg(long)]
+        out: PathBuf,
+        /// The shard directories.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// No progress lines on stderr.
+        #[arg(long)]
+        quiet: bool,
     },
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
     Completions {
@@ -317,11 +333,23 @@ where
                     &mut stdout,
                 )
             }),
+        Command::Merge { out, shards, quiet } => {
+            crate::merge::merge(&out, &shards).and_then(|rows| {
+                figures(&out, None, quiet)?;
+                print_rows(&rows, &mut stdout);
+                Ok(())
+            })
+        }
         Command::Sweep {
             alpha,
             seeds,
+            shard,
             common,
         } => jobs(&alpha, &seeds, &common, &explicit)
+            .and_then(|s| match &shard {
+                Some(text) => spec::shard(text).map(|(i, n)| s.share(i, n)),
+                None => Ok(s),
+            })
             .map_err(SweepError::Input)
             .and_then(|s| run(s, common.threads, &mut stdout)),
         Command::Convergence {
@@ -418,11 +446,16 @@ fn run(sweep: Sweep, threads: usize, stdout: &mut String) -> Result<(), SweepErr
     let (out, quiet) = (sweep.out.clone(), sweep.quiet);
     let rows = sweep.run_parallel(threads)?;
     figures(&out, None, quiet)?;
+    print_rows(&rows, stdout);
+    Ok(())
+}
+
+/// The summary table on stdout.
+fn print_rows(rows: &[Vec<String>], stdout: &mut String) {
     let _ = writeln!(stdout, "{}", crate::report::SUMMARY_HEADER.join(","));
     for r in rows {
         let _ = writeln!(stdout, "{}", r.join(","));
     }
-    Ok(())
 }
 
 /// Draws the figures of `dir`; a missing or malformed CSV is bad input (exit code 2).

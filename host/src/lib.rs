@@ -9,6 +9,7 @@ pub mod config_file;
 pub mod convergence;
 pub mod figures;
 pub mod lammps;
+pub mod merge;
 pub mod packing;
 pub mod parallel;
 pub mod placement;

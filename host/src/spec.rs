@@ -73,9 +73,36 @@ pub fn seeds(spec: &str) -> Result<Vec<u64>, InputError> {
     }
 }
 
+/// Parses `--shard I/N` (1 <= I <= N).
+pub fn shard(spec: &str) -> Result<(usize, usize), InputError> {
+    let bad = || {
+        InputError(format!(
+            "--shard = {spec:?} is malformed: expected I/N with 1 <= I <= N (e.g. 2/4)"
+        ))
+    };
+    let (i, n) = spec.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if i == 0 || i > n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shard_forms() {
+        assert_eq!(shard("2/4").unwrap(), (2, 4));
+        assert_eq!(shard("1/1").unwrap(), (1, 1));
+        for bad in ["0/3", "4/3", "2", "a/b", "1/0"] {
+            assert!(shard(bad).unwrap_err().0.contains("--shard"), "{bad}");
+        }
+    }
 
     #[test]
     fn alpha_forms() {

@@ -75,6 +75,35 @@ pub fn prepare_out(out: &Path) -> Result<(), InputError> {
 }
 
 impl Sweep {
+    /// Share `i` of `n` (1-based) of the packings: packing `k` (sweep order) goes to share
+    /// `k mod n + 1`. Each keeps the directory name it has in the whole sweep.
+    pub fn share(mut self, i: usize, n: usize) -> Sweep {
+        let seeds: std::collections::BTreeSet<u64> = self.jobs.iter().map(|j| j.seed).collect();
+        let several = seeds.len() > 1;
+        let names: Vec<String> = (0..self.jobs.len())
+            .map(|k| self.dir_of(k, several))
+            .map(|d| {
+                d.file_name()
+                    .map(|f| f.to_string_lossy().into_owned())
+                    .unwrap_or_default()
+            })
+            .collect();
+        let keep = |k: &usize| k % n + 1 == i;
+        self.labels = names
+            .into_iter()
+            .enumerate()
+            .filter(|(k, _)| keep(k))
+            .map(|(_, l)| l)
+            .collect();
+        self.jobs = std::mem::take(&mut self.jobs)
+            .into_iter()
+            .enumerate()
+            .filter(|(k, _)| keep(k))
+            .map(|(_, j)| j)
+            .collect();
+        self
+    }
+
     /// Validates every job up front, so bad input fails before anything is written.
     pub fn validate(&self) -> Result<(), InputError> {
         for j in &self.jobs {
@@ -126,11 +155,8 @@ impl Sweep {
                 });
             }
         });
-        let mut rows = Vec::new();
-        let mut conn = Vec::new();
-        let mut by_size = Vec::new();
+        let mut finished = Vec::new();
         for (k, (cfg, slot)) in self.jobs.iter().zip(results).enumerate() {
-            let dir = self.dir_of(k, several);
             let r = slot.into_inner().ok().flatten();
             let row = match r {
                 Some(r) => r?,
@@ -141,31 +167,10 @@ impl Sweep {
                     )))
                 }
             };
-            rows.push(row);
-            conn.extend(
-                read_rows(&dir.join("connectivity.csv"))
-                    .map_err(|e| SweepError::Run(e.to_string()))?,
-            );
-            by_size.extend(
-                read_rows(&dir.join("connectivity_by_size.csv"))
-                    .map_err(|e| SweepError::Run(e.to_string()))?,
-            );
+            finished.push((self.dir_of(k, several), row));
         }
-        let io = |e: io::Error| SweepError::Run(format!("writing sweep tables: {e}"));
-        atomic::write_csv(&self.out.join("summary.csv"), SUMMARY_HEADER, &rows).map_err(io)?;
-        atomic::write_csv(
-            &self.out.join("connectivity.csv"),
-            &["alpha", "seed", "c", "count", "fraction"],
-            &conn,
-        )
-        .map_err(io)?;
-        atomic::write_csv(
-            &self.out.join("connectivity_by_size.csv"),
-            &["alpha", "seed", "class", "d_r", "c", "count", "fraction"],
-            &by_size,
-        )
-        .map_err(io)?;
-        Ok(rows)
+        write_tables(&self.out, &finished)?;
+        Ok(finished.into_iter().map(|(_, r)| r).collect())
     }
 
     fn dir_of(&self, k: usize, several_seeds: bool) -> PathBuf {
@@ -279,6 +284,36 @@ impl Sweep {
         }
         Ok(done.row)
     }
+}
+
+/// Writes a sweep's tables into `out` from its finished packings (directory and summary row,
+/// in job order): `summary.csv`, and `connectivity.csv` and `connectivity_by_size.csv`
+/// gathered from the packing directories.
+pub fn write_tables(out: &Path, finished: &[(PathBuf, Vec<String>)]) -> Result<(), SweepError> {
+    let mut conn = Vec::new();
+    let mut by_size = Vec::new();
+    for (dir, _) in finished {
+        let read =
+            |name: &str| read_rows(&dir.join(name)).map_err(|e| SweepError::Run(e.to_string()));
+        conn.extend(read("connectivity.csv")?);
+        by_size.extend(read("connectivity_by_size.csv")?);
+    }
+    let rows: Vec<&Vec<String>> = finished.iter().map(|(_, r)| r).collect();
+    let io = |e: io::Error| SweepError::Run(format!("writing sweep tables: {e}"));
+    atomic::write_csv(&out.join("summary.csv"), SUMMARY_HEADER, &rows).map_err(io)?;
+    atomic::write_csv(
+        &out.join("connectivity.csv"),
+        &["alpha", "seed", "c", "count", "fraction"],
+        &conn,
+    )
+    .map_err(io)?;
+    atomic::write_csv(
+        &out.join("connectivity_by_size.csv"),
+        &["alpha", "seed", "class", "d_r", "c", "count", "fraction"],
+        &by_size,
+    )
+    .map_err(io)?;
+    Ok(())
 }
 
 /// Data rows of a CSV file (header skipped).
