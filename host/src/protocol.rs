@@ -89,6 +89,10 @@ pub struct Progress {
     pub ke_ratio: f64,
     /// Contact-number changes since the previous check.
     pub changes: u64,
+    /// |ΔΦ| since the previous check.
+    pub phi_change: f64,
+    /// Which of the three tests passed at this check: KE, ΔΦ, contact changes.
+    pub passed: [bool; 3],
     /// Passing checks in a row, and how many are needed.
     pub calm: (u32, u32),
     /// Steps per second of this run.
@@ -99,10 +103,24 @@ pub struct Progress {
 
 impl fmt::Display for Progress {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // A mark per stop test, so a user sees which one is still holding the run.
+        let mark = |ok: bool| if ok { "ok" } else { "no" };
         write!(
             f,
-            "alpha {} step {} phi {:.5} KE/(sigma V) {:.2e} contact changes {} calm {}/{} {:.0} steps/s ETA <= {:.0} s",
-            self.alpha, self.step, self.phi, self.ke_ratio, self.changes, self.calm.0, self.calm.1, self.rate, self.eta_bound
+            "alpha {} step {} phi {:.5} KE/(sigma V) {:.2e} [{}] dphi {:.1e} [{}] contact changes {} [{}] calm {}/{} {:.0} steps/s ETA <= {:.0} s",
+            self.alpha,
+            self.step,
+            self.phi,
+            self.ke_ratio,
+            mark(self.passed[0]),
+            self.phi_change,
+            mark(self.passed[1]),
+            self.changes,
+            mark(self.passed[2]),
+            self.calm.0,
+            self.calm.1,
+            self.rate,
+            self.eta_bound
         )
     }
 }
@@ -206,9 +224,13 @@ pub fn compact(
         let ke = ke_ratio(p);
         let ch = changes(&watch.prev_counts, &counts);
         last_changes = ch;
-        let ok = ke < stop.ke_tol
-            && (phi - watch.prev_phi).abs() < stop.phi_tol
-            && (ch as f64) <= stop.net_tol * p.sim.len() as f64;
+        let phi_change = (phi - watch.prev_phi).abs();
+        let passed = [
+            ke < stop.ke_tol,
+            phi_change < stop.phi_tol,
+            (ch as f64) <= stop.net_tol * p.sim.len() as f64,
+        ];
+        let ok = passed.iter().all(|&b| b);
         watch.calm = if ok { watch.calm + 1 } else { 0 };
         watch.prev_phi = phi;
         watch.prev_counts = counts;
@@ -221,6 +243,8 @@ pub fn compact(
             phi,
             ke_ratio: ke,
             changes: ch,
+            phi_change,
+            passed,
             calm: (watch.calm, stop.window),
             rate,
             eta_bound: (stop.max_steps - p.sim.steps) as f64 / rate.max(1e-9),
