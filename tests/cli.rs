@@ -552,3 +552,60 @@ fn sharded_sweep_merges_into_the_single_process_sweep() {
     assert!(bad.stderr.contains("--shard"), "{}", bad.stderr);
     let _ = fs::remove_dir_all(&root);
 }
+
+/// `host export-lammps` writes the final state as a LAMMPS data file: the atoms, their
+/// diameters and positions (SI) agree with particles.csv (reduced, d_min = d_max / α).
+#[test]
+fn export_lammps_writes_the_packing_state() {
+    let out = tmp("lammps");
+    let mut a = vec!["run", "--alpha", "2", "--out", out.to_str().unwrap()];
+    a.extend_from_slice(SMALL);
+    let r = host(&a);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let file = out.join("a2.data");
+    let e = host(&[
+        "export-lammps",
+        out.join("alpha-2").to_str().unwrap(),
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(e.code, 0, "{}", e.stderr);
+    let text = fs::read_to_string(&file).unwrap();
+    assert!(text.contains("150 atoms") && text.contains("Atoms # sphere"));
+    let d_min = 1.25e-3 / 2.0;
+    let atoms: Vec<Vec<f64>> = text
+        .split("Atoms # sphere")
+        .nth(1)
+        .unwrap()
+        .split("Velocities")
+        .next()
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(atoms.len(), 150);
+    let parts = polypack_host::sweep::read_rows(&out.join("alpha-2/particles.csv")).unwrap();
+    for (atom, p) in atoms.iter().zip(&parts) {
+        let f = |k: usize| p[k].parse::<f64>().unwrap();
+        assert!(
+            (atom[2] - f(2) * d_min).abs() < 1e-12,
+            "diameter {atom:?} {p:?}"
+        );
+        for k in 0..3 {
+            assert!(
+                (atom[4 + k] - f(3 + k) * d_min).abs() < 1e-12,
+                "{atom:?} {p:?}"
+            );
+        }
+    }
+    let bad = host(&[
+        "export-lammps",
+        out.to_str().unwrap(),
+        "--out",
+        file.to_str().unwrap(),
+    ]);
+    assert_eq!(bad.code, 2, "a directory without config.toml");
+    assert!(bad.stderr.contains("config.toml"), "{}", bad.stderr);
+    let _ = fs::remove_dir_all(&out);
+}

@@ -88,6 +88,15 @@ pub enum Command {
         #[arg(long)]
         default: bool,
     },
+    /// Write a packing's current state (its checkpoint) as a LAMMPS data file (atom_style
+    /// sphere, SI units).
+    ExportLammps {
+        /// A packing directory (with config.toml and checkpoint.bin).
+        dir: PathBuf,
+        /// The data file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Join the output directories of `host sweep --shard I/N` runs into one sweep directory.
     Merge {
         /// Output directory of the merged sweep.
@@ -333,6 +342,7 @@ where
                     &mut stdout,
                 )
             }),
+        Command::ExportLammps { dir, out } => export_lammps(&dir, &out),
         Command::Merge { out, shards, quiet } => {
             crate::merge::merge(&out, &shards).and_then(|rows| {
                 figures(&out, None, quiet)?;
@@ -483,4 +493,25 @@ pub fn default_config() -> String {
     );
     s.push_str(&RunConfig::default().to_toml());
     s
+}
+
+/// `host export-lammps`: the packing of `dir` (its config.toml and checkpoint) as LAMMPS data.
+fn export_lammps(dir: &std::path::Path, out: &std::path::Path) -> Result<(), SweepError> {
+    let input = |e: String| SweepError::Input(InputError(e));
+    let settings = crate::config_file::read(&dir.join("config.toml"))?;
+    let mut cfg = RunConfig::default();
+    settings.apply(&mut cfg);
+    let mut p = crate::packing::setup(
+        &cfg.physics,
+        cfg.alpha,
+        cfg.particles,
+        cfg.seed,
+        &cfg.numerics,
+    )?;
+    let ckpt = dir.join("checkpoint.bin");
+    let bytes = std::fs::read(&ckpt).map_err(|e| input(format!("{}: {e}", ckpt.display())))?;
+    crate::protocol::restore(&mut p, &bytes)
+        .map_err(|e| input(format!("{}: {e}", ckpt.display())))?;
+    crate::atomic::write(out, crate::lammps::data_file(&p).as_bytes())
+        .map_err(|e| SweepError::Run(format!("{}: {e}", out.display())))
 }
