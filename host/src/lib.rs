@@ -13,6 +13,7 @@ pub mod merge;
 pub mod packing;
 pub mod parallel;
 pub mod placement;
+pub mod progress;
 pub mod protocol;
 pub mod report;
 pub mod scene;

@@ -5,6 +5,7 @@
 use crate::atomic;
 use crate::config::RunConfig;
 use crate::packing::{check_particles, setup};
+use crate::progress::Reporter;
 use crate::protocol::{checkpoint_bytes, compact, restore, Watch};
 use crate::report::{finish, SUMMARY_HEADER};
 use crate::scene::InputError;
@@ -129,6 +130,7 @@ impl Sweep {
         prepare_out(&self.out)?;
         let seeds: std::collections::BTreeSet<u64> = self.jobs.iter().map(|j| j.seed).collect();
         let several = seeds.len() > 1;
+        let reporter = Reporter::new(self.quiet);
         let next = std::sync::atomic::AtomicUsize::new(0);
         let results: Vec<Slot> = self
             .jobs
@@ -144,7 +146,7 @@ impl Sweep {
                 s.spawn(|| loop {
                     let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     let Some(cfg) = self.jobs.get(k) else { break };
-                    let r = self.run_one(cfg, &self.dir_of(k, several), step_threads);
+                    let r = self.run_one(cfg, &self.dir_of(k, several), step_threads, &reporter);
                     let failed = r.is_err();
                     if let Ok(mut slot) = results[k].lock() {
                         *slot = Some(r);
@@ -185,6 +187,7 @@ impl Sweep {
         cfg: &RunConfig,
         dir: &Path,
         step_threads: usize,
+        reporter: &Reporter,
     ) -> Result<Vec<String>, SweepError> {
         let io = |e: io::Error| SweepError::Run(format!("{}: {e}", dir.display()));
         fs::create_dir_all(dir).map_err(io)?;
@@ -205,12 +208,10 @@ impl Sweep {
         if same_job && result.exists() && dir.join("particles.csv").exists() {
             let rows = read_rows(&result).map_err(io)?;
             if let Some(r) = rows.into_iter().next() {
-                if !self.quiet {
-                    eprintln!(
-                        "alpha {} seed {}: finished earlier, skipped",
-                        cfg.alpha, cfg.seed
-                    );
-                }
+                reporter.note(&format!(
+                    "alpha {} seed {}: finished earlier, skipped",
+                    cfg.alpha, cfg.seed
+                ));
                 return Ok(r);
             }
         }
@@ -232,15 +233,12 @@ impl Sweep {
                 .ok()
                 .and_then(|s| s.trim().parse().ok())
                 .unwrap_or(0.0);
-            if !self.quiet {
-                eprintln!(
-                    "alpha {} seed {}: resuming from step {}",
-                    cfg.alpha, cfg.seed, p.sim.steps
-                );
-            }
+            reporter.note(&format!(
+                "alpha {} seed {}: resuming from step {}",
+                cfg.alpha, cfg.seed, p.sim.steps
+            ));
         }
         let start = Instant::now();
-        let quiet = self.quiet;
         let mut save = |p: &crate::packing::Packing, w: &Watch| -> io::Result<()> {
             atomic::write(&ckpt, &checkpoint_bytes(p, w))?;
             atomic::write(
@@ -248,11 +246,8 @@ impl Sweep {
                 format!("{}", wall_before + start.elapsed().as_secs_f64()).as_bytes(),
             )
         };
-        let mut progress = |pr: &crate::protocol::Progress| {
-            if !quiet {
-                eprintln!("{pr}");
-            }
-        };
+        let live = reporter.packing(cfg.stop.max_steps);
+        let mut progress = |pr: &crate::protocol::Progress| live.update(pr);
         let finished_before = watch.calm >= cfg.stop.window;
         compact(
             &mut p,
@@ -271,17 +266,11 @@ impl Sweep {
             wall_before + start.elapsed().as_secs_f64()
         };
         let done = finish(&mut p, dir, wall).map_err(io)?;
-        if !self.quiet {
-            eprintln!(
-                "alpha {} seed {}: done in {} steps, phi {:.4} z_mech {:.3} hash {:016x}",
-                cfg.alpha,
-                cfg.seed,
-                p.sim.steps,
-                done.structure.phi,
-                done.structure.z_mech,
-                done.hash
-            );
-        }
+        drop(live);
+        reporter.note(&format!(
+            "alpha {} seed {}: done in {} steps, phi {:.4} z_mech {:.3} hash {:016x}",
+            cfg.alpha, cfg.seed, p.sim.steps, done.structure.phi, done.structure.z_mech, done.hash
+        ));
         Ok(done.row)
     }
 }
