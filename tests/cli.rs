@@ -609,3 +609,87 @@ fn export_lammps_writes_the_packing_state() {
     assert!(bad.stderr.contains("config.toml"), "{}", bad.stderr);
     let _ = fs::remove_dir_all(&out);
 }
+
+/// `host run --init FILE` starts from a LAMMPS data file; the packing's config.toml records
+/// the file's hash, so rerunning it without that file (or with another) is refused.
+#[test]
+fn run_from_an_imported_state_records_it() {
+    let out = tmp("init");
+    let mut a = vec![
+        "run",
+        "--alpha",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+        "--max-steps",
+        "20000",
+    ];
+    a.extend_from_slice(&["--force", "--quiet", "--particles", "150"]);
+    let first = host(&a);
+    assert_eq!(first.code, 1, "stopped early on purpose: {}", first.stderr);
+    let data = out.join("a2.data");
+    let e = host(&[
+        "export-lammps",
+        out.join("alpha-2").to_str().unwrap(),
+        "--out",
+        data.to_str().unwrap(),
+    ]);
+    assert_eq!(e.code, 0, "{}", e.stderr);
+    let from = out.join("from");
+    let mut b = vec![
+        "run",
+        "--alpha",
+        "2",
+        "--init",
+        data.to_str().unwrap(),
+        "--force",
+        "--quiet",
+    ];
+    b.extend_from_slice(&["--net-tol", "0.02", "--out", from.to_str().unwrap()]);
+    let r = host(&b);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let cfg = fs::read_to_string(from.join("alpha-2/config.toml")).unwrap();
+    assert!(
+        cfg.contains("particles = 150") && cfg.contains("init_fnv = "),
+        "{cfg}"
+    );
+    let own = from.join("alpha-2/config.toml");
+    let again = host(&[
+        "run",
+        "--config",
+        own.to_str().unwrap(),
+        "--out",
+        from.to_str().unwrap(),
+    ]);
+    assert_eq!(again.code, 2);
+    assert!(
+        again.stderr.contains("pass the same file with --init"),
+        "{}",
+        again.stderr
+    );
+    fs::write(
+        out.join("other.data"),
+        fs::read_to_string(&data)
+            .unwrap()
+            .replace("LAMMPS", "lammps"),
+    )
+    .unwrap();
+    let other = host(&[
+        "run",
+        "--config",
+        own.to_str().unwrap(),
+        "--init",
+        out.join("other.data").to_str().unwrap(),
+        "--out",
+        from.to_str().unwrap(),
+    ]);
+    assert_eq!(other.code, 2);
+    assert!(
+        other
+            .stderr
+            .contains("not the state this configuration started from"),
+        "{}",
+        other.stderr
+    );
+    let _ = fs::remove_dir_all(&out);
+}

@@ -141,6 +141,10 @@ pub struct Common {
     /// config.toml); flags given on the command line override it.
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Start from this LAMMPS data file (atom_style sphere, SI units, as `write_data` or
+    /// `host export-lammps` writes it) instead of a random gas; --particles follows it.
+    #[arg(long)]
+    pub init: Option<PathBuf>,
     /// Normal stiffness k_n, N/m.
     #[arg(long, default_value_t = 1e6)]
     pub kn: f64,
@@ -209,12 +213,50 @@ impl Common {
         explicit: &[String],
     ) -> Result<RunConfig, InputError> {
         let mut c = self.flag_config(alpha, seed);
+        let mut particles_from_file = false;
         if let Some(path) = &self.config {
             let file = crate::config_file::read(path)?;
             file.apply_unless(&mut c, |key| explicit.iter().any(|e| e == key));
             if !explicit.iter().any(|e| e == "d_max") && !file.has("physics", "d_max") {
                 c.physics.d_max = scene::default_d_max(c.physics.stiffness, c.physics.stress);
             }
+            particles_from_file = file.has("", "particles");
+        }
+        match &self.init {
+            Some(path) => {
+                let bytes = std::fs::read(path).map_err(|e| {
+                    InputError(format!("--init {}: cannot read: {e}", path.display()))
+                })?;
+                let fnv = crate::config::init_fnv(&bytes);
+                if c.init_fnv != 0 && c.init_fnv != fnv {
+                    return Err(InputError(format!(
+                        "--init {}: not the state this configuration started from (init_fnv {} in the file, {fnv} here)",
+                        path.display(),
+                        c.init_fnv
+                    )));
+                }
+                let text = String::from_utf8_lossy(&bytes);
+                let data = crate::lammps::parse_data(&text, path)?;
+                if !explicit.iter().any(|e| e == "particles") && !particles_from_file {
+                    c.particles = data.atoms.len();
+                }
+                if c.particles != data.atoms.len() {
+                    return Err(InputError(format!(
+                        "--init {} holds {} atoms, --particles is {}",
+                        path.display(),
+                        data.atoms.len(),
+                        c.particles
+                    )));
+                }
+                c.init = Some(path.clone());
+                c.init_fnv = fnv;
+            }
+            None if c.init_fnv != 0 => {
+                return Err(InputError(
+                    "this configuration starts from an imported state (init_fnv): pass the same file with --init".into(),
+                ))
+            }
+            None => {}
         }
         Ok(c)
     }
@@ -251,6 +293,8 @@ impl Common {
                 window: self.window,
                 max_steps: self.max_steps,
             },
+            init: None,
+            init_fnv: 0,
         }
     }
 }

@@ -22,6 +22,11 @@ pub struct RunConfig {
     pub numerics: Numerics,
     /// Stop criterion.
     pub stop: StopCriterion,
+    /// LAMMPS data file of the initial state (`--init`), instead of the random gas.
+    pub init: Option<std::path::PathBuf>,
+    /// FNV-1a of that file's bytes, 52 bits (0 = no file): the configuration records which
+    /// state it started from, so a rerun can check it is given the same one.
+    pub init_fnv: u64,
 }
 
 impl Default for RunConfig {
@@ -34,6 +39,8 @@ impl Default for RunConfig {
             physics: Physics::default(),
             numerics: Numerics::default(),
             stop: StopCriterion::default(),
+            init: None,
+            init_fnv: 0,
         }
     }
 }
@@ -55,6 +62,9 @@ impl RunConfig {
             "alpha = {:?}\nparticles = {}\nseed = {}",
             self.alpha, self.particles, self.seed
         );
+        if self.init_fnv != 0 {
+            let _ = writeln!(s, "init_fnv = {}", self.init_fnv);
+        }
         let _ = writeln!(
             s,
             "\n[physics]\nkn = {:?}\ncn = {:?}\ndensity = {:?}\nsigma = {:?}\nd_max = {:?}",
@@ -72,4 +82,14 @@ impl RunConfig {
         );
         s
     }
+}
+
+/// FNV-1a 64 of `bytes`, kept to 52 bits so a configuration file's number holds it exactly.
+pub fn init_fnv(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    (h & ((1 << 52) - 1)).max(1)
 }

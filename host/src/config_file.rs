@@ -26,6 +26,7 @@ const KEYS: &[(&str, &str, Kind, Setter)] = &[
         c.particles = v as usize
     }),
     ("", "seed", Kind::Count, |c, v| c.seed = v as u64),
+    ("", "init_fnv", Kind::Count, |c, v| c.init_fnv = v as u64),
     ("physics", "kn", Kind::Real, |c, v| c.physics.stiffness = v),
     ("physics", "cn", Kind::Real, |c, v| c.physics.damping = v),
     ("physics", "density", Kind::Real, |c, v| {
@@ -198,7 +199,8 @@ mod tests {
         let mut back = base();
         f.apply(&mut back);
         assert_eq!(back, c);
-        assert_eq!(f.entries.len(), KEYS.len());
+        // Every key but init_fnv, which is written only for an imported state.
+        assert_eq!(f.entries.len(), KEYS.len() - 1);
     }
 
     #[test]

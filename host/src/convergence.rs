@@ -248,10 +248,7 @@ mod tests {
         RunConfig {
             alpha: 3.0,
             particles: 100,
-            seed: 1,
-            physics: Physics::default(),
-            numerics: Numerics::default(),
-            stop: StopCriterion::default(),
+            ..RunConfig::default()
         }
     }
 

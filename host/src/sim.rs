@@ -79,6 +79,11 @@ impl Simulation {
         }
     }
 
+    /// Threads the step runs on.
+    pub fn threads(&self) -> usize {
+        self.scratch.len().max(1)
+    }
+
     /// Steps on `threads` threads from now on (1: the core's single-threaded step). The
     /// results are the same bits for any number.
     pub fn set_threads(&mut self, threads: usize) {

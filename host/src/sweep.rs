@@ -223,6 +223,13 @@ impl Sweep {
             &cfg.numerics,
         )?;
         p.sim.set_threads(step_threads);
+        if let Some(path) = &cfg.init {
+            let text = fs::read_to_string(path).map_err(|e| {
+                SweepError::Input(InputError(format!("--init {}: {e}", path.display())))
+            })?;
+            let data = crate::lammps::parse_data(&text, path)?;
+            crate::lammps::load_state(&mut p, &data, path)?;
+        }
         let mut watch = Watch::default();
         let mut wall_before = 0.0;
         if same_job && ckpt.exists() {
