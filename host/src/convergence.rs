@@ -240,9 +240,6 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::packing::Numerics;
-    use crate::protocol::StopCriterion;
-    use crate::scene::Physics;
 
     fn base() -> RunConfig {
         RunConfig {
