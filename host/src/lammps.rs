@@ -99,7 +99,7 @@ pub fn parse_data(text: &str, file: &std::path::Path) -> Result<DataFile, InputE
         let content = raw.split('#').next().unwrap_or("").trim();
         let head = raw.trim();
         if head.starts_with("Atoms") {
-            if !(head.contains("sphere") || !head.contains('#')) {
+            if head.contains('#') && !head.contains("sphere") {
                 return Err(at(
                     line,
                     format!("`{head}`: only atom_style sphere is read"),
