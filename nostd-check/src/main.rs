@@ -25,7 +25,7 @@ pub extern "C" fn _start() -> ! {
         box_y: polypack_core::Length::from_num(8),
         damping: polypack_core::Ratio::ZERO,
         damping_ratio_cap: polypack_core::Ratio::ZERO,
-        drag: Ratio::ZERO,
+        drag: polypack_core::Ratio::ZERO,
         dt: polypack_core::Ratio::from_bits(1 << 28),
         skin: polypack_core::Length::from_bits(1 << 29),
         wall_mass: polypack_core::Ratio::from_num(100),
