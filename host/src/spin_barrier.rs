@@ -1,16 +1,21 @@
-//! A reusable barrier that spins briefly, then sleeps.
+//! A reusable barrier that spins, then yields, then sleeps.
 //!
 //! The stepping threads meet three times per step; a step of a few thousand spheres takes a
-//! few hundred microseconds, and waking a thread parked on a condition variable costs tens of
-//! microseconds on a virtual machine, so waiters first spin. A waiter that has spun for a
-//! while (the machine has fewer free cores than threads, or the others have much more work)
-//! sleeps on a condition variable instead of burning the core another thread needs.
+//! few hundred microseconds. Waking a thread parked on a condition variable is slow on a
+//! virtual machine: its idle virtual CPU has halted and the hypervisor must reschedule it
+//! (measured here: a 2-thread step barely faster than one thread when waiters slept after
+//! ~100 µs of spinning). So waiters spin, then keep polling with `yield_now` (which keeps the
+//! CPU awake when nothing else wants it and hands it over when something does, as under an
+//! oversubscribed test run), and only after tens of milliseconds sleep on a condition
+//! variable.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex, PoisonError};
 
-/// Spin iterations before a waiter goes to sleep (tens of microseconds).
-const SPINS: u32 = 1 << 11;
+/// Busy-spin iterations before a waiter starts yielding (about a millisecond).
+const SPINS: u32 = 1 << 14;
+/// `yield_now` polls before a waiter sleeps (each about a microsecond when the CPU is free).
+const YIELDS: u32 = 1 << 15;
 
 /// A barrier for a fixed number of threads, reusable any number of times.
 #[derive(Debug)]
@@ -53,6 +58,12 @@ impl SpinBarrier {
                 return;
             }
             std::hint::spin_loop();
+        }
+        for _ in 0..YIELDS {
+            if self.generation.load(Ordering::Acquire) != generation {
+                return;
+            }
+            std::thread::yield_now();
         }
         let mut guard = self.lock.lock().unwrap_or_else(PoisonError::into_inner);
         while self.generation.load(Ordering::Acquire) == generation {
