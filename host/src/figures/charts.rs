@@ -158,6 +158,9 @@ where
         .axis_desc_style(("sans-serif", 15))
         .label_style(("sans-serif", 13))
         .light_line_style(WHITE)
+        .x_labels(7)
+        .x_label_formatter(&|v| format_tick(*v))
+        .y_label_formatter(&|v| format_tick(*v))
         .draw()
         .map_err(|e| e.to_string())?;
     for (k, s) in series.iter().enumerate() {
@@ -213,4 +216,15 @@ where
         .draw()
         .map_err(|e| e.to_string())?;
     Ok(())
+}
+
+/// A tick label: no more digits than the value needs (plotters' default prints log-axis ticks
+/// as `500.0600.0`-like runs).
+fn format_tick(v: f64) -> String {
+    if v != 0.0 && (v.abs() >= 1e4 || v.abs() < 1e-3) {
+        format!("{v:.0e}")
+    } else {
+        let s = format!("{v:.4}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
 }
