@@ -12,15 +12,21 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Condvar, Mutex, PoisonError};
 
-/// Busy-spin iterations before a waiter starts yielding (about a millisecond).
-const SPINS: u32 = 1 << 14;
-/// `yield_now` polls before a waiter sleeps (each about a microsecond when the CPU is free).
+/// Busy-spin iterations before a waiter starts yielding (about 100 µs): longer spins cost
+/// oversubscribed runs (tests on 4 threads of 2 cores) a spin per barrier.
+const SPINS: u32 = 1 << 11;
+/// `yield_now` polls before a waiter sleeps (each about a microsecond when the CPU is free),
+/// when there are no more threads than cores.
 const YIELDS: u32 = 1 << 15;
 
 /// A barrier for a fixed number of threads, reusable any number of times.
 #[derive(Debug)]
 pub struct SpinBarrier {
     threads: usize,
+    /// Polls to make (spins, then yields) before sleeping: long when every thread can have
+    /// a core, short when there are more threads than cores (polling would then take the
+    /// core from the thread everyone waits for).
+    yields: u32,
     arrived: AtomicUsize,
     generation: AtomicUsize,
     lock: Mutex<()>,
@@ -30,8 +36,10 @@ pub struct SpinBarrier {
 impl SpinBarrier {
     /// A barrier for `threads` threads (at least one).
     pub fn new(threads: usize) -> Self {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         SpinBarrier {
             threads: threads.max(1),
+            yields: if threads <= cores { YIELDS } else { 0 },
             arrived: AtomicUsize::new(0),
             generation: AtomicUsize::new(0),
             lock: Mutex::new(()),
@@ -59,7 +67,7 @@ impl SpinBarrier {
             }
             std::hint::spin_loop();
         }
-        for _ in 0..YIELDS {
+        for _ in 0..self.yields {
             if self.generation.load(Ordering::Acquire) != generation {
                 return;
             }
