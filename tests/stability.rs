@@ -10,6 +10,18 @@ use polypack_host::report::finish;
 use polypack_host::scene::Physics;
 use std::time::Instant;
 
+/// Compacts `p` under `stop` with no checkpoints and no progress output.
+fn settle(p: &mut Packing, stop: &StopCriterion) -> Result<(), RunError> {
+    compact(
+        p,
+        stop,
+        &mut Watch::default(),
+        0,
+        &mut |_, _| Ok(()),
+        &mut |_| {},
+    )
+}
+
 /// How a compaction case ended.
 #[derive(Debug)]
 struct Outcome {
@@ -24,14 +36,7 @@ struct Outcome {
 /// Compacts `p` under `stop` and analyses it if it finished; prints the table row.
 fn compact_case(case: &str, mut p: Packing, stop: &StopCriterion) -> Outcome {
     let start = Instant::now();
-    let result = compact(
-        &mut p,
-        stop,
-        &mut Watch::default(),
-        0,
-        &mut |_, _| Ok(()),
-        &mut |_| {},
-    );
+    let result = settle(&mut p, stop);
     let seconds = start.elapsed().as_secs_f64();
     let overlap_ratio = result.is_ok().then(|| {
         let dir = std::env::temp_dir().join(format!("polypack-stability-{case}"));
@@ -198,14 +203,7 @@ fn literal_and_extreme_damping_stay_stable() {
     };
     let mut p = packing(&extreme, 2.0, 40, &literal);
     let start = Instant::now();
-    let r = compact(
-        &mut p,
-        &stop,
-        &mut Watch::default(),
-        0,
-        &mut |_, _| Ok(()),
-        &mut |_| {},
-    );
+    let r = settle(&mut p, &stop);
     println!(
         "| cn x 1000 (no cap) | {} | {} | {:.2} s | {:.4} | - |",
         r.as_ref()
@@ -239,14 +237,7 @@ fn wide_size_ratios_step_stably_with_short_neighbour_lists() {
             ..StopCriterion::default()
         };
         let start = Instant::now();
-        let r = compact(
-            &mut p,
-            &stop,
-            &mut Watch::default(),
-            0,
-            &mut |_, _| Ok(()),
-            &mut |_| {},
-        );
+        let r = settle(&mut p, &stop);
         let per_sphere = p.sim.neighbor_entries() as f64 / n as f64;
         println!(
             "| alpha {alpha}, N {n} | {}; {per_sphere:.1} list entries per sphere | {} | {:.2} s | {:.4} | - |",
@@ -278,14 +269,7 @@ fn tiny_systems_pack() {
     // Four unit spheres in the narrowest allowed box (side 2.3 d): one layer, all on the floor.
     let mut p = packing(&Physics::default(), 1.0, 4, &Numerics::default());
     let start = Instant::now();
-    let r = compact(
-        &mut p,
-        &StopCriterion::default(),
-        &mut Watch::default(),
-        0,
-        &mut |_, _| Ok(()),
-        &mut |_| {},
-    );
+    let r = settle(&mut p, &StopCriterion::default());
     assert!(r.is_ok(), "{r:?}");
     let top = p.sim.wall.z.to_num::<f64>();
     println!(
@@ -429,14 +413,7 @@ fn particles_on_seams_and_touching_walls_step_correctly() {
 fn a_huge_velocity_is_a_blow_up_naming_step_and_particle() {
     let mut p = small(&Physics::default());
     p.sim.velocities[7][2] = Speed::from_num(-1000.0);
-    let r = compact(
-        &mut p,
-        &StopCriterion::default(),
-        &mut Watch::default(),
-        0,
-        &mut |_, _| Ok(()),
-        &mut |_| {},
-    );
+    let r = settle(&mut p, &StopCriterion::default());
     match &r {
         Err(RunError::Core {
             step: 0,

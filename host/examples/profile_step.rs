@@ -3,9 +3,8 @@
 //! (packing directory, tiling factor per side, steps, threads). Prints the particle-steps per
 //! second and the final state hash, so an optimisation can be checked for bit-identity.
 
-use polypack_host::packing::{setup, tile, Numerics};
-use polypack_host::protocol::restore;
-use polypack_host::scene::Physics;
+use polypack_host::packing::tile;
+use polypack_host::sweep::load_packing;
 use std::time::Instant;
 
 fn main() -> Result<(), String> {
@@ -15,22 +14,7 @@ fn main() -> Result<(), String> {
     };
     let parse = |s: &str| s.parse::<usize>().map_err(|e| format!("{s}: {e}"));
     let (k, steps, threads) = (parse(k)?, parse(steps)? as u64, parse(threads)?);
-    let config =
-        std::fs::read_to_string(format!("{dir}/config.toml")).map_err(|e| e.to_string())?;
-    let field = |key: &str| {
-        config
-            .lines()
-            .find_map(|l| l.strip_prefix(&format!("{key} = ")))
-            .map(|v| v.trim().to_string())
-            .ok_or(format!("{key} missing in {dir}/config.toml"))
-    };
-    let alpha: f64 = field("alpha")?.parse().map_err(|e| format!("alpha: {e}"))?;
-    let n = parse(&field("particles")?)?;
-    let seed = parse(&field("seed")?)? as u64;
-    let mut p = setup(&Physics::default(), alpha, n, seed, &Numerics::default())
-        .map_err(|e| e.to_string())?;
-    let bytes = std::fs::read(format!("{dir}/checkpoint.bin")).map_err(|e| e.to_string())?;
-    restore(&mut p, &bytes)?;
+    let (_, p) = load_packing(std::path::Path::new(dir)).map_err(|e| e.to_string())?;
     let mut t = tile(&p, k).map_err(|e| e.to_string())?;
     t.sim.set_threads(threads);
     t.sim.run(1).map_err(|e| e.to_string())?;

@@ -541,21 +541,7 @@ pub fn default_config() -> String {
 
 /// `host export-lammps`: the packing of `dir` (its config.toml and checkpoint) as LAMMPS data.
 fn export_lammps(dir: &std::path::Path, out: &std::path::Path) -> Result<(), SweepError> {
-    let input = |e: String| SweepError::Input(InputError(e));
-    let settings = crate::config_file::read(&dir.join("config.toml"))?;
-    let mut cfg = RunConfig::default();
-    settings.apply(&mut cfg);
-    let mut p = crate::packing::setup(
-        &cfg.physics,
-        cfg.alpha,
-        cfg.particles,
-        cfg.seed,
-        &cfg.numerics,
-    )?;
-    let ckpt = dir.join("checkpoint.bin");
-    let bytes = std::fs::read(&ckpt).map_err(|e| input(format!("{}: {e}", ckpt.display())))?;
-    crate::protocol::restore(&mut p, &bytes)
-        .map_err(|e| input(format!("{}: {e}", ckpt.display())))?;
+    let (_, p) = crate::sweep::load_packing(dir)?;
     crate::atomic::write(out, crate::lammps::data_file(&p).as_bytes())
         .map_err(|e| SweepError::Run(format!("{}: {e}", out.display())))
 }

@@ -312,6 +312,33 @@ pub fn write_tables(out: &Path, finished: &[(PathBuf, Vec<String>)]) -> Result<(
     Ok(())
 }
 
+/// The packing saved in a packing directory: its `config.toml` set up again and its
+/// `checkpoint.bin` restored (for exports, benchmarks and profiling of a finished state).
+pub fn load_packing(dir: &Path) -> Result<(RunConfig, crate::packing::Packing), InputError> {
+    let settings = crate::config_file::read(&dir.join("config.toml"))?;
+    let mut cfg = RunConfig::default();
+    settings.apply(&mut cfg);
+    if cfg.init_fnv != 0 {
+        // Its box and classes came from the --init file, which the directory does not hold.
+        return Err(InputError(format!(
+            "{}: started from an --init file, which cannot be reloaded from the directory yet",
+            dir.display()
+        )));
+    }
+    let mut p = setup(
+        &cfg.physics,
+        cfg.alpha,
+        cfg.particles,
+        cfg.seed,
+        &cfg.numerics,
+    )?;
+    let ckpt = dir.join("checkpoint.bin");
+    let bad = |e: String| InputError(format!("{}: {e}", ckpt.display()));
+    let bytes = fs::read(&ckpt).map_err(|e| bad(e.to_string()))?;
+    restore(&mut p, &bytes).map_err(bad)?;
+    Ok((cfg, p))
+}
+
 /// Data rows of a CSV file (header skipped).
 pub fn read_rows(path: &Path) -> io::Result<Vec<Vec<String>>> {
     let mut r = csv::Reader::from_path(path)
