@@ -13,4 +13,5 @@ mod neighbors;
 mod rng;
 mod stability;
 mod support;
+mod threads;
 mod walls;

@@ -109,7 +109,10 @@ pub fn step<C: ClassMap>(
         state.velocities,
         state.wall,
         &ws.neighbors,
-        0..n,
+        {
+            let mut all = Some(0..n);
+            move || all.take()
+        },
         &mut ws.forces[..n],
         &mut ws.damp[..],
     )?;
@@ -139,11 +142,14 @@ pub fn step<C: ClassMap>(
     })
 }
 
-/// Adds the contact forces (and, when damped, the dashpot sums) of the particles in `range`
-/// to `forces` and `damp`, which cover all particles: a pair's force also goes to its
-/// partner, which may lie outside the range. The caller zeroes the buffers. Sums are integer
-/// sums, so splitting the particles over any number of ranges (and buffers, added afterwards)
-/// gives the same bits. Returns the contact force on the top wall and its dashpot sum.
+/// Adds the contact forces (and, when damped, the dashpot sums) of the particles in the ranges
+/// `next_range` hands out, until it returns `None`, to `forces` and `damp`, which cover all
+/// particles: a pair's force also goes to its partner, which may lie outside the range. The
+/// caller zeroes the buffers. Sums are integer sums, so splitting the particles over any number
+/// of ranges, taken in any order by any number of callers with buffers of their own (added
+/// afterwards), gives the same bits. The state is checked once, before the first range; on an
+/// error the range last handed out holds the particle it names. Returns the contact force on
+/// the top wall and its dashpot sum.
 #[allow(clippy::too_many_arguments)]
 pub fn accumulate_forces<C: ClassMap>(
     model: &Model,
@@ -152,16 +158,12 @@ pub fn accumulate_forces<C: ClassMap>(
     velocities: &[[Speed; 3]],
     wall: &crate::state::TopWall,
     neighbors: &NeighborList<'_>,
-    range: core::ops::Range<usize>,
+    mut next_range: impl FnMut() -> Option<core::ops::Range<usize>>,
     forces: &mut [[i64; 3]],
     damp: &mut [i64],
 ) -> Result<(i64, i64), Error> {
     let n = positions.len();
-    if forces.len() < n
-        || velocities.len() < n
-        || range.end > n
-        || (model.damped() && damp.len() < n)
-    {
+    if forces.len() < n || velocities.len() < n || (model.damped() && damp.len() < n) {
         return Err(Error::BufferTooSmall {
             buffer: Buffer::Particles,
             needed: n,
@@ -169,15 +171,32 @@ pub fn accumulate_forces<C: ClassMap>(
         });
     }
     check_state(model, velocities, wall)?;
-    if model.damped() {
-        forces_range::<C, true>(
-            model, classes, positions, velocities, wall, neighbors, range, forces, damp,
-        )
-    } else {
-        forces_range::<C, false>(
-            model, classes, positions, velocities, wall, neighbors, range, forces, damp,
-        )
+    let (mut wall_f, mut wall_b) = (0i64, 0i64);
+    while let Some(range) = next_range() {
+        if range.end > n {
+            return Err(Error::BufferTooSmall {
+                buffer: Buffer::Particles,
+                needed: range.end,
+                provided: n,
+            });
+        }
+        let (f, b) = if model.damped() {
+            forces_range::<C, true>(
+                model, classes, positions, velocities, wall, neighbors, range, forces, damp,
+            )
+        } else {
+            forces_range::<C, false>(
+                model, classes, positions, velocities, wall, neighbors, range, forces, damp,
+            )
+        }?;
+        wall_f = wall_f
+            .checked_add(f)
+            .ok_or(overflow("wall force", NONE))?;
+        wall_b = wall_b
+            .checked_add(b)
+            .ok_or(overflow("wall damping", NONE))?;
     }
+    Ok((wall_f, wall_b))
 }
 
 /// Refuses a state the kernels' bounds do not cover (an imported or corrupted state; a

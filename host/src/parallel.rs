@@ -1,9 +1,15 @@
 //! Stepping on several threads, bit-identical to [`polypack_core::step()`].
 //!
 //! A step has two parallel phases, separated by barriers:
-//! 1. forces: particles are split into index ranges of equal half-list work; each worker adds
-//!    the forces of its range into buffers of its own (a pair's force also lands on its
-//!    partner, wherever it is);
+//! 1. forces: particles are split into [`BLOCKS_PER_WORKER`] blocks per worker of equal
+//!    half-list work. Each worker adds the forces of the blocks of its own index range, from the
+//!    front, into buffers of its own (a pair's force also lands on its partner, wherever it
+//!    is); a worker done with its own range takes blocks from the back of the others' ranges.
+//!    Taking work, rather than a fixed range per worker, keeps both cores busy to the end of
+//!    the phase when a contact costs several list entries or a core is briefly taken by other
+//!    work; keeping each worker on its own range from step to step keeps its part of the state
+//!    in its core's cache (handing blocks out in turn made the 2-thread step no faster than
+//!    one). Which worker adds which block never changes the bits;
 //! 2. update: particles are split into equal chunks; each worker sums the force buffers of
 //!    all workers over its chunk, kicks and drifts the chunk into buffers of its own.
 //!
@@ -20,7 +26,7 @@ use polypack_core::{
     Model, NeighborList, Speed, StepReport, TopWall,
 };
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Mutex, RwLock};
 use std::thread;
 
@@ -58,6 +64,10 @@ impl Clone for Scratch {
 
 /// Work per particle in units of list entries, besides its list entries (wall checks, loop).
 const PARTICLE_COST: u64 = 2;
+
+/// Force blocks per worker: enough that the last block claimed is a small part of a phase,
+/// few enough that claiming (one atomic add) costs nothing.
+const BLOCKS_PER_WORKER: usize = 16;
 
 /// Splits particles into `parts` ranges of about equal work. A pair is owned by its
 /// lower-index (or smaller) particle, so low indices own more of the half list: equal index
@@ -111,8 +121,13 @@ struct Shared<'s, 'l> {
     velocities: &'s mut [[Speed; 3]],
     wall: &'s mut TopWall,
     neighbors: &'s mut NeighborList<'l>,
-    ranges: Vec<Range<usize>>,
+    /// The force blocks of this step.
+    blocks: Vec<Range<usize>>,
 }
+
+/// Where a worker failed: force blocks come first in particle order, then update chunks, so the
+/// smallest key is the error a single thread would have met first.
+type Failure = Mutex<Option<(usize, Error)>>;
 
 const WORKER_PANICKED: Error = Error::Overflow {
     quantity: "worker thread",
@@ -123,21 +138,61 @@ fn sum_overflow(quantity: &'static str, particle: usize) -> Error {
     Error::Overflow { quantity, particle }
 }
 
-/// Phase 1 for worker `t`: its range's forces into its own sums.
+/// The blocks of one worker's range not yet taken: `front..back`, packed in one atomic so the
+/// owner (from the front) and the others (from the back) never take the same block.
+#[derive(Debug, Default)]
+struct Segment(AtomicU64);
+
+impl Segment {
+    fn reset(&self, blocks: Range<usize>) {
+        self.0
+            .store(((blocks.start as u64) << 32) | blocks.end as u64, Ordering::Relaxed);
+    }
+
+    /// Takes the first block (`from_front`) or the last one, if any is left.
+    fn take(&self, from_front: bool) -> Option<usize> {
+        let mut now = self.0.load(Ordering::Relaxed);
+        loop {
+            let (front, back) = (now >> 32, now & 0xffff_ffff);
+            if front >= back {
+                return None;
+            }
+            let (taken, next) = if from_front {
+                (front, ((front + 1) << 32) | back)
+            } else {
+                (back - 1, (front << 32) | (back - 1))
+            };
+            match self
+                .0
+                .compare_exchange_weak(now, next, Ordering::Relaxed, Ordering::Relaxed)
+            {
+                Ok(_) => return Some(taken as usize),
+                Err(seen) => now = seen,
+            }
+        }
+    }
+}
+
+/// Phase 1 for worker `t`: takes blocks (its own segment's from the front, then the others'
+/// from the back) until none is left and adds their forces into its own sums. On error, the
+/// index of the block it failed in.
 fn force_phase<C: ClassMap>(
     model: &Model,
     classes: &C,
     sh: &Shared<'_, '_>,
     sums: &RwLock<Sums>,
+    segments: &[Segment],
     t: usize,
-) -> Result<(), Error> {
+) -> Result<(), (usize, Error)> {
     let np = sh.positions.len();
-    let mut s = sums.write().map_err(|_| WORKER_PANICKED)?;
+    let mut s = sums.write().map_err(|_| (0, WORKER_PANICKED))?;
     let s = &mut *s;
     s.forces.clear();
     s.forces.resize(np, [0; 3]);
     s.damp.clear();
     s.damp.resize(if model.damped() { np } else { 0 }, 0);
+    let mut taken = 0;
+    let mut segment = t;
     s.wall = accumulate_forces(
         model,
         classes,
@@ -145,10 +200,20 @@ fn force_phase<C: ClassMap>(
         sh.velocities,
         sh.wall,
         sh.neighbors,
-        sh.ranges[t].clone(),
+        || loop {
+            if let Some(b) = segments[segment].take(segment == t) {
+                taken = b;
+                return sh.blocks.get(b).cloned();
+            }
+            segment = (segment + 1) % segments.len();
+            if segment == t {
+                return None;
+            }
+        },
         &mut s.forces,
         &mut s.damp,
-    )?;
+    )
+    .map_err(|e| (taken, e))?;
     Ok(())
 }
 
@@ -245,21 +310,33 @@ fn commit(
     })
 }
 
-/// Records a worker's first error in its own slot (so the error reported does not depend on
-/// which thread was faster).
-fn record(slot: &Mutex<Option<Error>>, r: Result<(), Error>) {
-    if let Err(e) = r {
+/// Records a worker's error in its own slot, keeping the smallest key.
+fn record(slot: &Failure, r: Result<(), (usize, Error)>) {
+    if let Err((key, e)) = r {
         if let Ok(mut s) = slot.lock() {
-            s.get_or_insert(e);
+            if s.as_ref().is_none_or(|(k, _)| key < *k) {
+                *s = Some((key, e));
+            }
         }
     }
 }
 
-/// The error of the lowest-numbered failed worker, if any.
-fn first_failure(slots: &[Mutex<Option<Error>>]) -> Option<Error> {
-    slots
-        .iter()
-        .find_map(|s| s.lock().map_or(Some(WORKER_PANICKED), |mut e| e.take()))
+/// The error with the smallest key over all workers, if any (so the error reported does not
+/// depend on which thread was faster).
+fn first_failure(slots: &[Failure]) -> Option<Error> {
+    let mut first: Option<(usize, Error)> = None;
+    for slot in slots {
+        let taken = match slot.lock() {
+            Ok(mut s) => s.take(),
+            Err(_) => Some((0, WORKER_PANICKED)),
+        };
+        if let Some((k, e)) = taken {
+            if first.as_ref().is_none_or(|(f, _)| k < *f) {
+                first = Some((k, e));
+            }
+        }
+    }
+    first.map(|(_, e)| e)
 }
 
 /// Runs up to `n` steps on `parts.scratch.len()` workers (the caller's thread among them).
@@ -279,24 +356,33 @@ pub fn run<C: ClassMap + Sync>(
         velocities: &mut *parts.velocities,
         wall: &mut *parts.wall,
         neighbors: &mut *parts.neighbors,
-        ranges: Vec::new(),
+        blocks: Vec::new(),
     });
+    let segments: Vec<Segment> = (0..threads).map(|_| Segment::default()).collect();
     let scratch: &[Scratch] = parts.scratch;
     let barrier = SpinBarrier::new(threads);
     let stop = AtomicBool::new(false);
-    let failures: Vec<Mutex<Option<Error>>> = (0..threads).map(|_| Mutex::new(None)).collect();
+    let failures: Vec<Failure> = (0..threads).map(|_| Mutex::new(None)).collect();
+    // Update errors rank after every force block, in chunk (particle) order.
+    let update_key = |t: usize| usize::MAX / 2 + t;
     thread::scope(|s| {
         for t in 1..threads {
-            let (shared, barrier, stop, failure, chunk) =
-                (&shared, &barrier, &stop, &failures[t], chunks[t].clone());
+            let (shared, barrier, stop, failure, chunk, segments) = (
+                &shared,
+                &barrier,
+                &stop,
+                &failures[t],
+                chunks[t].clone(),
+                &segments,
+            );
             s.spawn(move || loop {
                 barrier.wait(); // worker 0 has prepared the step
                 if stop.load(Ordering::Acquire) {
                     break;
                 }
                 let r = match shared.read() {
-                    Ok(sh) => force_phase(model, classes, &sh, &scratch[t].sums, t),
-                    Err(_) => Err(WORKER_PANICKED),
+                    Ok(sh) => force_phase(model, classes, &sh, &scratch[t].sums, segments, t),
+                    Err(_) => Err((0, WORKER_PANICKED)),
                 };
                 record(failure, r);
                 barrier.wait(); // all forces are in
@@ -304,6 +390,7 @@ pub fn run<C: ClassMap + Sync>(
                     Ok(sh) => update_phase(model, classes, &sh, scratch, chunk.clone(), t),
                     Err(_) => Err(WORKER_PANICKED),
                 };
+                let r = r.map_err(|e| (update_key(t), e));
                 record(failure, r);
                 barrier.wait(); // all chunks are updated
             });
@@ -316,15 +403,19 @@ pub fn run<C: ClassMap + Sync>(
                     let mut sh = shared.write().map_err(|_| WORKER_PANICKED)?;
                     let sh = &mut *sh;
                     let rebuilt = sh.neighbors.ensure(model, classes, sh.positions)?;
-                    sh.ranges = force_ranges(sh.neighbors.offsets(), np, threads);
+                    sh.blocks =
+                        force_ranges(sh.neighbors.offsets(), np, threads * BLOCKS_PER_WORKER);
+                    for (t, seg) in segments.iter().enumerate() {
+                        seg.reset(t * BLOCKS_PER_WORKER..(t + 1) * BLOCKS_PER_WORKER);
+                    }
                     rebuilt
                 };
                 // No early return from here to the last barrier: the workers must not be
                 // left waiting.
                 barrier.wait();
                 let r = match shared.read() {
-                    Ok(sh) => force_phase(model, classes, &sh, &scratch[0].sums, 0),
-                    Err(_) => Err(WORKER_PANICKED),
+                    Ok(sh) => force_phase(model, classes, &sh, &scratch[0].sums, &segments, 0),
+                    Err(_) => Err((0, WORKER_PANICKED)),
                 };
                 record(&failures[0], r);
                 barrier.wait();
@@ -332,6 +423,7 @@ pub fn run<C: ClassMap + Sync>(
                     Ok(sh) => update_phase(model, classes, &sh, scratch, chunks[0].clone(), 0),
                     Err(_) => Err(WORKER_PANICKED),
                 };
+                let r = r.map_err(|e| (update_key(0), e));
                 record(&failures[0], r);
                 barrier.wait();
                 if let Some(e) = first_failure(&failures) {
@@ -356,4 +448,66 @@ pub fn run<C: ClassMap + Sync>(
         barrier.wait();
         (done, last)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Owners taking from the front and thieves from the back, all at once, hand out every
+    /// block exactly once.
+    #[test]
+    fn segments_hand_out_every_block_exactly_once() {
+        const WORKERS: usize = 4;
+        const PER: usize = 1000;
+        let segments: Vec<Segment> = (0..WORKERS).map(|_| Segment::default()).collect();
+        for (t, s) in segments.iter().enumerate() {
+            s.reset(t * PER..(t + 1) * PER);
+        }
+        let taken: Vec<Vec<usize>> = thread::scope(|scope| {
+            let handles: Vec<_> = (0..WORKERS)
+                .map(|t| {
+                    let segments = &segments;
+                    scope.spawn(move || {
+                        let mut mine = Vec::new();
+                        for k in 0..WORKERS {
+                            let seg = (t + k) % WORKERS;
+                            while let Some(b) = segments[seg].take(k == 0) {
+                                mine.push(b);
+                            }
+                        }
+                        mine
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().expect("worker")).collect()
+        });
+        let mut all: Vec<usize> = taken.concat();
+        all.sort_unstable();
+        assert_eq!(all, (0..WORKERS * PER).collect::<Vec<_>>());
+    }
+
+    /// Blocks of equal cost: each holds about the same number of list entries.
+    #[test]
+    fn force_blocks_cover_the_particles_in_order_with_equal_cost() {
+        // Particle i owns 10 - i / 10 entries: low indices own more, as in a half list.
+        let mut offsets = vec![0u32];
+        for i in 0..100u32 {
+            offsets.push(offsets[i as usize] + 10 - i / 10);
+        }
+        let blocks = force_ranges(&offsets, 100, 4);
+        assert_eq!(blocks.first().map(|b| b.start), Some(0));
+        assert_eq!(blocks.last().map(|b| b.end), Some(100));
+        assert!(blocks.windows(2).all(|w| w[0].end == w[1].start));
+        let total = cost_of(&offsets, 0..100);
+        for b in &blocks {
+            let c = cost_of(&offsets, b.clone());
+            assert!(c.abs_diff(total / 4) <= 12, "{b:?} costs {c} of {total}");
+        }
+    }
+
+    fn cost_of(offsets: &[u32], r: Range<usize>) -> u64 {
+        let cost = |i: usize| u64::from(offsets[i]) + PARTICLE_COST * i as u64;
+        cost(r.end) - cost(r.start)
+    }
 }

@@ -1,0 +1,56 @@
+//! Stepping on several threads, where the golden scenes do not reach: the error a failing step
+//! reports, whatever thread meets it first, and the work sharing under uneven load.
+
+use crate::support::Scene;
+use polypack_core::Error;
+
+/// A 10 × 10 × 4 simple-cubic stack of unit spheres, just touching, jiggled a little so that
+/// contacts differ, with heavy overlaps planted at `bad` (pairs of particle indices).
+fn stack(bad: &[(usize, usize)]) -> Vec<[f64; 3]> {
+    let mut pos = Vec::new();
+    for k in 0..4 {
+        for j in 0..10 {
+            for i in 0..10 {
+                let jiggle = ((i * 7 + j * 3 + k * 5) % 11) as f64 * 1e-4;
+                pos.push([i as f64 + 0.5, j as f64 + 0.5, k as f64 + 0.5 + jiggle]);
+            }
+        }
+    }
+    for &(a, b) in bad {
+        // b sits 0.3 d from a: an overlap of 0.7 d, beyond what a contact may be.
+        pos[b] = [pos[a][0] + 0.3, pos[a][1], pos[a][2]];
+    }
+    pos
+}
+
+fn first_error(pos: &[[f64; 3]], threads: usize) -> Result<(), Error> {
+    let scene = Scene {
+        damping: 1.0,
+        ..Scene::default()
+    };
+    let mut sim = scene.sim(vec![], pos, &vec![[0.0; 3]; pos.len()], 4.5);
+    sim.set_threads(threads);
+    sim.run(5).map(|_| ())
+}
+
+/// With heavy overlaps in several places, every thread count reports the one a single thread
+/// meets first (the lowest particle index), not the one the fastest thread found.
+#[test]
+fn a_failing_step_reports_the_same_error_on_any_number_of_threads() {
+    for bad in [
+        vec![(390, 391), (10, 11)],
+        vec![(350, 351), (200, 201), (5, 6)],
+        vec![(398, 399)],
+    ] {
+        let pos = stack(&bad);
+        let serial = first_error(&pos, 1);
+        let lowest = bad.iter().map(|&(a, _)| a).min().expect("a bad pair");
+        assert!(
+            matches!(serial, Err(Error::ExcessiveOverlap { i, .. }) if i == lowest),
+            "{bad:?}: {serial:?}"
+        );
+        for threads in [2, 3, 4] {
+            assert_eq!(first_error(&pos, threads), serial, "{bad:?}, {threads} threads");
+        }
+    }
+}
