@@ -50,7 +50,11 @@ fn a_failing_step_reports_the_same_error_on_any_number_of_threads() {
             "{bad:?}: {serial:?}"
         );
         for threads in [2, 3, 4] {
-            assert_eq!(first_error(&pos, threads), serial, "{bad:?}, {threads} threads");
+            assert_eq!(
+                first_error(&pos, threads),
+                serial,
+                "{bad:?}, {threads} threads"
+            );
         }
     }
 }

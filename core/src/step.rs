@@ -189,9 +189,7 @@ pub fn accumulate_forces<C: ClassMap>(
                 model, classes, positions, velocities, wall, neighbors, range, forces, damp,
             )
         }?;
-        wall_f = wall_f
-            .checked_add(f)
-            .ok_or(overflow("wall force", NONE))?;
+        wall_f = wall_f.checked_add(f).ok_or(overflow("wall force", NONE))?;
         wall_b = wall_b
             .checked_add(b)
             .ok_or(overflow("wall damping", NONE))?;

@@ -19,10 +19,19 @@ fn counts(p: &mut polypack_host::packing::Packing) -> (Vec<u16>, Vec<u16>, Vec<V
             },
         })
         .collect();
-    let all: Vec<u16> = (0..n).map(|i| c.pair_counts[i] + u16::from(c.wall_counts[i])).collect();
+    let all: Vec<u16> = (0..n)
+        .map(|i| c.pair_counts[i] + u16::from(c.wall_counts[i]))
+        .collect();
     let (removed, bc) = remove_rattlers(n, &links);
-    let backbone: Vec<u16> = (0..n).map(|i| if removed[i] { 0 } else { bc[i] as u16 }).collect();
-    let mean: f64 = c.contacts.iter().map(|k| k.overlap.to_num::<f64>()).sum::<f64>() / c.contacts.len() as f64;
+    let backbone: Vec<u16> = (0..n)
+        .map(|i| if removed[i] { 0 } else { bc[i] as u16 })
+        .collect();
+    let mean: f64 = c
+        .contacts
+        .iter()
+        .map(|k| k.overlap.to_num::<f64>())
+        .sum::<f64>()
+        / c.contacts.len() as f64;
     let mut thr = vec![];
     for f in [1e-3, 1e-2, 1e-1] {
         let mut v = vec![0u16; n];
@@ -40,7 +49,21 @@ fn counts(p: &mut polypack_host::packing::Packing) -> (Vec<u16>, Vec<u16>, Vec<V
 }
 
 fn ch(a: &[u16], b: &[u16]) -> u64 {
-    a.iter().zip(b).map(|(x, y)| u64::from(x.abs_diff(*y))).sum::<u64>().div_ceil(2)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| u64::from(x.abs_diff(*y)))
+        .sum::<u64>()
+        .div_ceil(2)
+}
+
+/// Total-variation distance between the contact-number distributions of two count vectors.
+fn tv(a: &[u16], b: &[u16]) -> f64 {
+    let mut h = [0i64; 64];
+    for (x, y) in a.iter().zip(b) {
+        h[(*x as usize).min(63)] += 1;
+        h[(*y as usize).min(63)] -= 1;
+    }
+    h.iter().map(|d| d.unsigned_abs()).sum::<u64>() as f64 / (2.0 * a.len() as f64)
 }
 
 fn main() {
@@ -48,20 +71,22 @@ fn main() {
     let (_, mut p) = load_packing(std::path::Path::new(&a[1])).unwrap();
     let rounds: usize = a.get(2).map_or(5, |s| s.parse().unwrap());
     let mut prev = counts(&mut p);
-    println!("step all backbone >1e-3mean >1e-2mean >1e-1mean rattlers");
+    println!("step all backbone >1e-3mean >1e-2mean >1e-1mean rattlers tv_all tv_backbone");
     for _ in 0..rounds {
         p.sim.run(1000).unwrap();
         let now = counts(&mut p);
         let ratt = now.1.iter().filter(|&&c| c == 0).count();
         println!(
-            "{} {} {} {} {} {} {}",
+            "{} {} {} {} {} {} {} {:.2e} {:.2e}",
             p.sim.steps,
             ch(&prev.0, &now.0),
             ch(&prev.1, &now.1),
             ch(&prev.2[0], &now.2[0]),
             ch(&prev.2[1], &now.2[1]),
             ch(&prev.2[2], &now.2[2]),
-            ratt
+            ratt,
+            tv(&prev.0, &now.0),
+            tv(&prev.1, &now.1)
         );
         prev = now;
     }

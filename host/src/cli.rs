@@ -195,6 +195,11 @@ pub struct Common {
     /// ... and contact-number changes between checks <= net_tol * N ...
     #[arg(long, default_value_t = StopCriterion::default().net_tol)]
     pub net_tol: f64,
+    /// ... or the contact-number distribution P_c moved by <= pc_tol between checks
+    /// (total-variation distance; weak contacts of a large packing flicker long after P_c is
+    /// settled) ...
+    #[arg(long, default_value_t = StopCriterion::default().pc_tol)]
+    pub pc_tol: f64,
     /// ... for this many consecutive checks.
     #[arg(long, default_value_t = StopCriterion::default().window)]
     pub window: u32,
@@ -290,6 +295,7 @@ impl Common {
                 ke_tol: self.ke_tol,
                 phi_tol: self.phi_tol,
                 net_tol: self.net_tol,
+                pc_tol: self.pc_tol,
                 window: self.window,
                 max_steps: self.max_steps,
             },

@@ -77,8 +77,8 @@ impl RunConfig {
         );
         let _ = writeln!(
             s,
-            "\n[stop]\ncheck_every = {}\nke_tol = {:?}\nphi_tol = {:?}\nnet_tol = {:?}\nwindow = {}\nmax_steps = {}",
-            st.check_every, st.ke_tol, st.phi_tol, st.net_tol, st.window, st.max_steps
+            "\n[stop]\ncheck_every = {}\nke_tol = {:?}\nphi_tol = {:?}\nnet_tol = {:?}\npc_tol = {:?}\nwindow = {}\nmax_steps = {}",
+            st.check_every, st.ke_tol, st.phi_tol, st.net_tol, st.pc_tol, st.window, st.max_steps
         );
         s
     }

@@ -57,6 +57,7 @@ const KEYS: &[(&str, &str, Kind, Setter)] = &[
     ("stop", "ke_tol", Kind::Real, |c, v| c.stop.ke_tol = v),
     ("stop", "phi_tol", Kind::Real, |c, v| c.stop.phi_tol = v),
     ("stop", "net_tol", Kind::Real, |c, v| c.stop.net_tol = v),
+    ("stop", "pc_tol", Kind::Real, |c, v| c.stop.pc_tol = v),
     ("stop", "window", Kind::Count, |c, v| {
         c.stop.window = v as u32
     }),

@@ -54,6 +54,7 @@ pub fn ladder(base: &RunConfig) -> Vec<Rung> {
         c.stop.ke_tol /= 10.0;
         c.stop.phi_tol /= 2.0;
         c.stop.net_tol /= 2.0;
+        c.stop.pc_tol /= 2.0;
     });
     add("default", "base".into(), &|_| {});
     for f in [0.05, 1.0 / 30.0] {
@@ -66,6 +67,7 @@ pub fn ladder(base: &RunConfig) -> Vec<Rung> {
             c.stop.ke_tol *= k;
             c.stop.phi_tol *= k.sqrt();
             c.stop.net_tol *= k.sqrt();
+            c.stop.pc_tol *= k.sqrt();
         });
     }
     for z in [0.3, 3.0] {

@@ -145,8 +145,10 @@ struct Segment(AtomicU64);
 
 impl Segment {
     fn reset(&self, blocks: Range<usize>) {
-        self.0
-            .store(((blocks.start as u64) << 32) | blocks.end as u64, Ordering::Relaxed);
+        self.0.store(
+            ((blocks.start as u64) << 32) | blocks.end as u64,
+            Ordering::Relaxed,
+        );
     }
 
     /// Takes the first block (`from_front`) or the last one, if any is left.
@@ -480,7 +482,10 @@ mod tests {
                     })
                 })
                 .collect();
-            handles.into_iter().map(|h| h.join().expect("worker")).collect()
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("worker"))
+                .collect()
         });
         let mut all: Vec<usize> = taken.concat();
         all.sort_unstable();

@@ -15,9 +15,15 @@ pub struct StopCriterion {
     pub ke_tol: f64,
     /// Packing fraction change between two checks below this.
     pub phi_tol: f64,
-    /// Contact-number changes between two checks (sum over particles of |Δc| / 2) below
-    /// `net_tol · N`.
+    /// The contact network counts as stable when the contact-number changes between two
+    /// checks (sum over particles of |Δc| / 2) are at most `net_tol · N` ...
     pub net_tol: f64,
+    /// ... or when the contact-number distribution P_c moved by at most `pc_tol` between two
+    /// checks (total-variation distance: the fraction of particles that would have to change
+    /// their contact number). In a large packing weak contacts keep opening and closing long
+    /// after the structure is settled (at N = 25,000, ~3.5 % of N per 1000 steps, against
+    /// 1 % at N = 3000), but up and down alike, so P_c stands still.
+    pub pc_tol: f64,
     /// Consecutive checks that must all pass.
     pub window: u32,
     /// Give up (an error) after this many steps.
@@ -31,6 +37,7 @@ impl Default for StopCriterion {
             ke_tol: 1e-5,
             phi_tol: 2e-5,
             net_tol: 0.01,
+            pc_tol: 5e-3,
             window: 5,
             max_steps: 20_000_000,
         }
@@ -52,6 +59,7 @@ impl StopCriterion {
             ("--ke-tol", self.ke_tol),
             ("--phi-tol", self.phi_tol),
             ("--net-tol", self.net_tol),
+            ("--pc-tol", self.pc_tol),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return bad(name, v.to_string(), "a finite number >= 0");
@@ -89,9 +97,11 @@ pub struct Progress {
     pub ke_ratio: f64,
     /// Contact-number changes since the previous check.
     pub changes: u64,
+    /// Total-variation distance of P_c from the previous check.
+    pub pc_shift: f64,
     /// |ΔΦ| since the previous check.
     pub phi_change: f64,
-    /// Which of the three tests passed at this check: KE, ΔΦ, contact changes.
+    /// Which of the three tests passed at this check: KE, ΔΦ, contact network.
     pub passed: [bool; 3],
     /// Passing checks in a row, and how many are needed.
     pub calm: (u32, u32),
@@ -107,7 +117,7 @@ impl fmt::Display for Progress {
         let mark = |ok: bool| if ok { "ok" } else { "no" };
         write!(
             f,
-            "alpha {} step {} phi {:.5} KE/(sigma V) {:.2e} [{}] dphi {:.1e} [{}] contact changes {} [{}] calm {}/{} {:.0} steps/s ETA <= {:.0} s",
+            "alpha {} step {} phi {:.5} KE/(sigma V) {:.2e} [{}] dphi {:.1e} [{}] contact changes {} P_c shift {:.1e} [{}] calm {}/{} {:.0} steps/s ETA <= {:.0} s",
             self.alpha,
             self.step,
             self.phi,
@@ -116,6 +126,7 @@ impl fmt::Display for Progress {
             self.phi_change,
             mark(self.passed[1]),
             self.changes,
+            self.pc_shift,
             mark(self.passed[2]),
             self.calm.0,
             self.calm.1,
@@ -223,12 +234,13 @@ pub fn compact(
         let phi = p.phi();
         let ke = ke_ratio(p);
         let ch = changes(&watch.prev_counts, &counts);
+        let pc_shift = distribution_shift(&watch.prev_counts, &counts);
         last_changes = ch;
         let phi_change = (phi - watch.prev_phi).abs();
         let passed = [
             ke < stop.ke_tol,
             phi_change < stop.phi_tol,
-            (ch as f64) <= stop.net_tol * p.sim.len() as f64,
+            (ch as f64) <= stop.net_tol * p.sim.len() as f64 || pc_shift <= stop.pc_tol,
         ];
         let ok = passed.iter().all(|&b| b);
         watch.calm = if ok { watch.calm + 1 } else { 0 };
@@ -243,6 +255,7 @@ pub fn compact(
             phi,
             ke_ratio: ke,
             changes: ch,
+            pc_shift,
             phi_change,
             passed,
             calm: (watch.calm, stop.window),
@@ -268,6 +281,22 @@ fn changes(prev: &[u16], now: &[u16]) -> u64 {
         .map(|(a, b)| u64::from(a.abs_diff(*b)))
         .sum();
     d.div_ceil(2)
+}
+
+/// Total-variation distance between the contact-number distributions of `prev` and `now`
+/// (1 when they are not the same particles, as at the first check).
+pub fn distribution_shift(prev: &[u16], now: &[u16]) -> f64 {
+    if prev.len() != now.len() || now.is_empty() {
+        return 1.0;
+    }
+    let top = prev.iter().chain(now).copied().max().unwrap_or(0) as usize;
+    let mut diff = vec![0i64; top + 1];
+    for (a, b) in prev.iter().zip(now) {
+        diff[usize::from(*a)] -= 1;
+        diff[usize::from(*b)] += 1;
+    }
+    let moved: u64 = diff.iter().map(|d| d.unsigned_abs()).sum();
+    moved as f64 / (2.0 * now.len() as f64)
 }
 
 const MAGIC: &[u8; 8] = b"PPCK0001";
@@ -371,4 +400,31 @@ pub fn restore(p: &mut Packing, bytes: &[u8]) -> Result<Watch, String> {
         prev_phi,
         prev_counts,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Contacts that move between particles change the network but not its distribution.
+    #[test]
+    fn flicker_that_cancels_out_leaves_the_distribution_in_place() {
+        let prev = [4, 5, 6, 6];
+        let swapped = [5, 4, 6, 6];
+        assert_eq!(changes(&prev, &swapped), 1);
+        assert_eq!(distribution_shift(&prev, &swapped), 0.0);
+    }
+
+    /// One particle of four going from 5 to 6 contacts: a quarter of the particles would
+    /// have to change, and the shift is exactly that.
+    #[test]
+    fn a_shifted_particle_counts_as_its_fraction_of_all() {
+        let prev = [4, 5, 6, 6];
+        let now = [4, 6, 6, 6];
+        assert_eq!(distribution_shift(&prev, &now), 0.25);
+        // Everything moved from 0 to 12: the distributions are disjoint.
+        assert_eq!(distribution_shift(&[0; 3], &[12; 3]), 1.0);
+        // No previous check yet.
+        assert_eq!(distribution_shift(&[], &now), 1.0);
+    }
 }
