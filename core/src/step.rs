@@ -287,13 +287,11 @@ fn forces_range<C: ClassMap, const DAMPED: bool>(
                 bi += b;
                 add(&mut damp[j], b, j)?;
             }
-            let q = i64::try_from(mul_round(f, inv, 31)).map_err(|_| overflow("force / r", i))?;
+            let fv = force_vector(mul_round(f, inv, 31), &d, i)?;
             let fj = &mut forces[j];
             for k in 0..3 {
-                let fv = i64::try_from(mul_round(q, d[k], LENGTH_FRAC))
-                    .map_err(|_| overflow("contact force", i))?;
-                fi[k] -= fv;
-                add(&mut fj[k], fv, j)?;
+                fi[k] = fi[k].checked_sub(fv[k]).ok_or(overflow("force sum", i))?;
+                add(&mut fj[k], fv[k], j)?;
             }
         }
         // Bottom wall at z = 0.
@@ -308,7 +306,8 @@ fn forces_range<C: ClassMap, const DAMPED: bool>(
                 f -= mul_round(model.coef_bottom[ci], vi[2], DASHPOT_SHIFT);
             }
             if f > 0 {
-                fi[2] += i64::try_from(f).map_err(|_| overflow("wall force", i))?;
+                let f = i64::try_from(f).map_err(|_| overflow("wall force", i))?;
+                fi[2] = fi[2].checked_add(f).ok_or(overflow("force sum", i))?;
                 if DAMPED {
                     bi += model.damp_bottom[ci];
                 }
@@ -326,7 +325,7 @@ fn forces_range<C: ClassMap, const DAMPED: bool>(
             }
             if f > 0 {
                 let f = i64::try_from(f).map_err(|_| overflow("wall force", i))?;
-                fi[2] -= f;
+                fi[2] = fi[2].checked_sub(f).ok_or(overflow("force sum", i))?;
                 add(&mut wall_f, f, NONE)?;
                 if DAMPED {
                     bi += model.damp_top[ci];
@@ -343,6 +342,29 @@ fn forces_range<C: ClassMap, const DAMPED: bool>(
         }
     }
     Ok((wall_f, wall_b))
+}
+
+/// Below this `q = f / r`, every `q · d_k` of a pair in contact fits an i64: `|d_k| < r <
+/// R_i + R_j ≤ 2^13 d_min` (radii are at most 2^12 d_min), i.e. below 2^53 raw, and
+/// `2^50 · 2^53 >> LENGTH_FRAC < 2^63`. Checking `q` once spares three checked conversions per
+/// contact (about a tenth of the kernel's instructions).
+const Q_EXACT: i128 = 1 << 50;
+
+/// The force on `j` from `i` along the separation `d`, `q · d` (raw Force), with `q` the
+/// force divided by the distance.
+#[inline(always)]
+fn force_vector(q: i128, d: &[i64; 3], i: usize) -> Result<[i64; 3], Error> {
+    if (0..Q_EXACT).contains(&q) {
+        let q = q as i64;
+        return Ok(d.map(|dk| mul_round(q, dk, LENGTH_FRAC) as i64));
+    }
+    let q = i64::try_from(q).map_err(|_| overflow("force / r", i))?;
+    let mut fv = [0i64; 3];
+    for k in 0..3 {
+        fv[k] = i64::try_from(mul_round(q, d[k], LENGTH_FRAC))
+            .map_err(|_| overflow("contact force", i))?;
+    }
+    Ok(fv)
 }
 
 /// `dv / (1 + b)` with `b` the raw Q32.32 dashpot sum, rounded to nearest.
