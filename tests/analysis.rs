@@ -28,6 +28,7 @@ fn lattice(
         wall_mass: Ratio::ONE,
         wall_load: Force::ZERO,
         wall_speed_cap: Speed::ZERO,
+        gravity_kick: polypack_core::Speed::ZERO,
     })
     .expect("model");
     let n = points.len();

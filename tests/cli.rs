@@ -241,6 +241,7 @@ fn bad_input_is_refused_with_exit_code_2_and_writes_nothing() {
         (&["run", "--kn", "0"], "--kn = 0"),
         (&["run", "--density", "0"], "--density = 0"),
         (&["run", "--sigma", "-5"], "--sigma = -5"),
+        (&["run", "--gravity", "-9.81"], "--gravity = -9.81"),
         (
             &["run", "--alpha", "5", "--particles", "1000"],
             "below N_p^min = 10549",

@@ -23,6 +23,7 @@ fn a_huge_box_on_a_feather_light_wall_has_a_tiny_step_bound() {
         wall_mass: Ratio::from_bits(40),
         wall_load: Force::ZERO,
         wall_speed_cap: Speed::ZERO,
+        gravity_kick: polypack_core::Speed::ZERO,
     });
     // The bound exists and is tiny (dt would be refused), rather than a panic.
     let bound = r.expect("a bound");
@@ -47,6 +48,7 @@ fn a_huge_skin_is_refused_by_name() {
         wall_mass: Ratio::from_bits(2_893_606_922_114_705_448),
         wall_load: Force::from_bits(2_893_606_913_523_066_920),
         wall_speed_cap: Speed::from_bits(11_585_730_799_878_696),
+        gravity_kick: polypack_core::Speed::ZERO,
     });
     assert!(
         matches!(r, Err(Error::InvalidParameter { name: "skin", .. })),
@@ -78,6 +80,7 @@ fn a_grid_too_fine_to_count_saturates_and_is_refused() {
         wall_mass: Ratio::ONE,
         wall_load: Force::ZERO,
         wall_speed_cap: Speed::ZERO,
+        gravity_kick: polypack_core::Speed::ZERO,
     })
     .expect("a valid (if absurd) model");
     assert_eq!(model.grid_cells_needed(Length::from_num(64)), usize::MAX);

@@ -8,6 +8,7 @@ mod drag;
 mod figures;
 mod fuzz_regressions;
 mod golden;
+mod gravity;
 mod lammps;
 mod neighbors;
 mod rng;

@@ -60,6 +60,7 @@ fn random_case(alpha: f64, n: usize, seed: u64, skin: f64) -> Case {
         wall_mass: Ratio::from_num(1e3),
         wall_load: polypack_core::Force::ZERO,
         wall_speed_cap: Speed::ZERO,
+        gravity_kick: polypack_core::Speed::ZERO,
     })
     .expect("model");
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);

@@ -15,6 +15,8 @@ pub struct Scene {
     pub skin: f64,
     pub wall_mass: f64,
     pub load: f64,
+    /// Gravity (reduced, along −z).
+    pub gravity: f64,
 }
 
 impl Default for Scene {
@@ -29,6 +31,7 @@ impl Default for Scene {
             skin: 0.1,
             wall_mass: 1.0,
             load: 0.0,
+            gravity: 0.0,
         }
     }
 }
@@ -52,6 +55,7 @@ impl Scene {
             wall_mass: Ratio::from_num(self.wall_mass),
             wall_load: Force::from_num(self.load),
             wall_speed_cap: Speed::ZERO,
+            gravity_kick: Speed::from_num(-self.gravity * self.dt),
         }
     }
 

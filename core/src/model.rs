@@ -47,6 +47,10 @@ pub struct ModelSpec<'a> {
     /// cap bounds the compaction rate (an inertial number) the way a servo-controlled wall
     /// does. Rest points are unchanged. Zero leaves the wall free.
     pub wall_speed_cap: crate::units::Speed,
+    /// Velocity change per step along z from gravity, `−g dt` (negative is down), for the
+    /// particles only: the top wall's load is the applied stress alone. Zero leaves the term
+    /// out.
+    pub gravity_kick: crate::units::Speed,
 }
 
 /// Derived, immutable tables for the kernels.
@@ -95,6 +99,8 @@ pub struct Model {
     pub(crate) wall_load: i64,
     /// Wall speed cap, raw Q.48 (0 = none).
     pub(crate) wall_speed_cap: i64,
+    /// `−g dt`, raw Q.48 (0 = no gravity).
+    pub(crate) gravity_kick: i64,
     pub(crate) level_of: [u8; MAX_CLASSES],
     pub(crate) n_levels: usize,
     /// Cell size of each level: `2 R_max(level) + skin`.
@@ -212,6 +218,7 @@ impl Model {
             speed_limit: 0,
             wall_load: spec.wall_load.to_bits(),
             wall_speed_cap: spec.wall_speed_cap.to_bits(),
+            gravity_kick: spec.gravity_kick.to_bits(),
             level_of: [0; MAX_CLASSES],
             n_levels: 0,
             level_cell: [0; MAX_LEVELS],
@@ -290,6 +297,13 @@ impl Model {
             limit = limit.min(q.min(i64::MAX as i128) as i64);
         }
         m.speed_limit = limit;
+        // A step's gravity kick far below the speed limit, so a blow-up is caught as one.
+        if m.gravity_kick.unsigned_abs() > (limit >> 10) as u64 {
+            return Err(invalid(
+                "gravity",
+                "|g dt| at most 1/1024 of the speed limit",
+            ));
+        }
 
         m.assign_levels(spec)?;
         Ok(m)
@@ -457,6 +471,7 @@ mod tests {
             wall_mass: Ratio::from_num(1000),
             wall_load: Force::from_num(0.01),
             wall_speed_cap: crate::units::Speed::ZERO,
+            gravity_kick: crate::units::Speed::ZERO,
         }
     }
 

@@ -434,6 +434,7 @@ fn kick_range<C: ClassMap, const DAMPED: bool>(
 ) -> Result<(), Error> {
     let limit = model.speed_limit;
     let drag = model.drag_dt != 0;
+    let gravity = model.gravity_kick != 0;
     if velocities.len() < forces.len() || (DAMPED && damp.len() < forces.len()) {
         return Err(Error::BufferTooSmall {
             buffer: Buffer::Particles,
@@ -451,6 +452,13 @@ fn kick_range<C: ClassMap, const DAMPED: bool>(
             *f = with_drag(*f, model.drag_coef[c], v.map(|x| x.to_bits()), i)?;
         }
         let mut dv = kick(*f, model.kick[c], i)?;
+        if gravity {
+            // Weight m g over the mass: the same for every class, and divided by the implicit
+            // dashpot's divisor with the contact forces (it is part of A⁻¹ F).
+            dv[2] = dv[2]
+                .checked_add(model.gravity_kick)
+                .ok_or(overflow("velocity change", i))?;
+        }
         let b = if DAMPED { damp[k] } else { 0 } + model.drag_dt;
         if DAMPED || drag {
             dv = damp_divide(dv, b);

@@ -52,6 +52,7 @@ fuzz_target!(|s: Scene| -> Corpus {
         wall_mass: Ratio::from_num(1000),
         wall_load: Force::ZERO,
         wall_speed_cap: Speed::ZERO,
+        gravity_kick: polypack_core::Speed::ZERO,
     };
     let model = match Model::new(&spec) {
         Ok(m) => m,

@@ -27,6 +27,7 @@ struct Case {
     wall_mass: i64,
     wall_load: i64,
     wall_speed_cap: i64,
+    gravity_kick: i64,
     /// Per particle: class, position and velocity bits.
     particles: Vec<(u8, [i64; 3], [i64; 3])>,
     wall: (i64, i64),
@@ -52,6 +53,7 @@ fuzz_target!(|c: Case| -> Corpus {
         wall_mass: Ratio::from_bits(c.wall_mass),
         wall_load: Force::from_bits(c.wall_load),
         wall_speed_cap: Speed::from_bits(c.wall_speed_cap),
+        gravity_kick: Speed::from_bits(c.gravity_kick),
     };
     let Ok(model) = Model::new(&spec) else {
         return Corpus::Keep;

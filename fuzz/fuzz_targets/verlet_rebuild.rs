@@ -50,6 +50,7 @@ fuzz_target!(|m: Moves| -> Corpus {
         wall_mass: Ratio::from_num(1000),
         wall_load: Force::ZERO,
         wall_speed_cap: Speed::ZERO,
+        gravity_kick: polypack_core::Speed::ZERO,
     };
     let model = Model::new(&spec).expect("valid model");
     let [lx, ly] = model.box_len().map(|l| l.to_bits());

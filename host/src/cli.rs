@@ -160,6 +160,10 @@ pub struct Common {
     /// Largest diameter d_max, m (default: 1e-3 k_n / (4 sigma), so delta_max/d_max ~ 1e-3).
     #[arg(long)]
     pub d_max: Option<f64>,
+    /// Gravity along -z on the particles, m/s^2 (the paper's protocol has none; the top
+    /// wall's load stays sigma_zz alone).
+    #[arg(long, default_value_t = 0.0)]
+    pub gravity: f64,
     /// Time step as a fraction of the smallest-pair contact time.
     #[arg(long, default_value_t = Numerics::default().dt_factor)]
     pub dt_factor: f64,
@@ -280,6 +284,7 @@ impl Common {
                 d_max: self
                     .d_max
                     .unwrap_or_else(|| scene::default_d_max(self.kn, self.sigma)),
+                gravity: self.gravity,
             },
             numerics: Numerics {
                 dt_factor: self.dt_factor,

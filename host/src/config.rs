@@ -67,8 +67,8 @@ impl RunConfig {
         }
         let _ = writeln!(
             s,
-            "\n[physics]\nkn = {:?}\ncn = {:?}\ndensity = {:?}\nsigma = {:?}\nd_max = {:?}",
-            p.stiffness, p.damping, p.density, p.stress, p.d_max
+            "\n[physics]\nkn = {:?}\ncn = {:?}\ndensity = {:?}\nsigma = {:?}\nd_max = {:?}\ngravity = {:?}",
+            p.stiffness, p.damping, p.density, p.stress, p.d_max, p.gravity
         );
         let _ = writeln!(
             s,

@@ -34,6 +34,9 @@ const KEYS: &[(&str, &str, Kind, Setter)] = &[
     }),
     ("physics", "sigma", Kind::Real, |c, v| c.physics.stress = v),
     ("physics", "d_max", Kind::Real, |c, v| c.physics.d_max = v),
+    ("physics", "gravity", Kind::Real, |c, v| {
+        c.physics.gravity = v
+    }),
     ("numerics", "dt_factor", Kind::Real, |c, v| {
         c.numerics.dt_factor = v
     }),

@@ -135,6 +135,8 @@ pub struct SpecValues {
     pub wall_load: Force,
     /// Top wall speed cap.
     pub wall_speed_cap: polypack_core::Speed,
+    /// Gravity's velocity change per step.
+    pub gravity_kick: polypack_core::Speed,
 }
 
 impl SpecValues {
@@ -153,6 +155,7 @@ impl SpecValues {
             wall_mass: self.wall_mass,
             wall_load: self.wall_load,
             wall_speed_cap: self.wall_speed_cap,
+            gravity_kick: self.gravity_kick,
         })
     }
 }
@@ -256,6 +259,10 @@ pub fn setup(
             "--wall-speed-cap (reduced)",
             num.wall_speed_cap * reduced.time / reduced.d_min,
         )?,
+        gravity_kick: fixed(
+            "--gravity (reduced, per step)",
+            -reduced.gravity(physics) * dt,
+        )?,
     };
     let model = Model::new(&spec).map_err(|e| InputError(format!("invalid scene: {e}")))?;
     let spec_values = SpecValues {
@@ -270,6 +277,7 @@ pub fn setup(
         wall_mass: spec.wall_mass,
         wall_load: spec.wall_load,
         wall_speed_cap: spec.wall_speed_cap,
+        gravity_kick: spec.gravity_kick,
     };
     let side_fx = side_fx.to_bits();
     let box_len = [side_fx, side_fx];

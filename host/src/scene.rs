@@ -21,6 +21,9 @@ pub struct Physics {
     pub stress: f64,
     /// Largest diameter `d_max`, m.
     pub d_max: f64,
+    /// Gravitational acceleration along −z on the particles, m/s² (0 in the paper's
+    /// protocol, and then the term is left out of the step).
+    pub gravity: f64,
 }
 
 /// Target `δ_max / d_max` of the paper ("nearly rigid").
@@ -38,6 +41,7 @@ impl Default for Physics {
             density: 2500.0,
             stress,
             d_max: default_d_max(stiffness, stress),
+            gravity: 0.0,
         }
     }
 }
@@ -78,13 +82,21 @@ impl Physics {
                 )));
             }
         }
-        if !(self.damping.is_finite() && self.damping >= 0.0) {
-            return Err(InputError(format!(
-                "--cn = {} is not allowed: must be a finite number >= 0",
-                self.damping
-            )));
+        for (name, v) in [("--cn", self.damping), ("--gravity", self.gravity)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(InputError(format!(
+                    "{name} = {v} is not allowed: must be a finite number >= 0"
+                )));
+            }
         }
         Ok(())
+    }
+}
+
+impl Reduced {
+    /// Gravity in reduced units, `g T² / d_min`.
+    pub fn gravity(&self, physics: &Physics) -> f64 {
+        physics.gravity * self.time * self.time / self.d_min
     }
 }
 

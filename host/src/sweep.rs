@@ -195,7 +195,13 @@ impl Sweep {
         let cfg_path = dir.join("config.toml");
         let result = dir.join("result.csv");
         let ckpt = dir.join("checkpoint.bin");
-        let same_job = fs::read_to_string(&cfg_path).is_ok_and(|old| old == toml);
+        let same_text = fs::read_to_string(&cfg_path).is_ok_and(|old| old == toml);
+        let same_job = same_text || same_config(&cfg_path, cfg);
+        if same_job && !same_text {
+            // Written by an older polypack with fewer keys (the missing ones at the defaults
+            // it ran with): the same job; the record is brought up to date.
+            atomic::write(&cfg_path, toml.as_bytes()).map_err(io)?;
+        }
         if !same_job {
             // A different (or no) job was here: start afresh.
             for f in [&result, &ckpt] {
@@ -312,6 +318,19 @@ pub fn write_tables(out: &Path, finished: &[(PathBuf, Vec<String>)]) -> Result<(
     Ok(())
 }
 
+/// Whether the configuration file at `path` describes the job `cfg` (read by the same rules as
+/// `--config`: a key it lacks takes its default).
+fn same_config(path: &Path, cfg: &RunConfig) -> bool {
+    let Ok(settings) = crate::config_file::read(path) else {
+        return false;
+    };
+    let mut old = RunConfig::default();
+    settings.apply(&mut old);
+    // The --init path is not recorded, only its file's hash.
+    old.init = cfg.init.clone();
+    old == *cfg
+}
+
 /// The packing saved in a packing directory: its `config.toml` set up again and its
 /// `checkpoint.bin` restored (for exports, benchmarks and profiling of a finished state).
 pub fn load_packing(dir: &Path) -> Result<(RunConfig, crate::packing::Packing), InputError> {
@@ -349,4 +368,35 @@ pub fn read_rows(path: &Path) -> io::Result<Vec<Vec<String>>> {
         out.push(rec.iter().map(str::to_string).collect());
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A configuration file from an older polypack, without a key added since (here
+    /// `gravity`, at its default), is the same job; a changed value is not.
+    #[test]
+    fn an_older_record_without_a_new_key_is_the_same_job() {
+        let dir = std::env::temp_dir().join(format!("polypack-same-config-{}", std::process::id()));
+        fs::create_dir_all(&dir).expect("temp dir");
+        let path = dir.join("config.toml");
+        let cfg = RunConfig::default();
+        let old: String = cfg
+            .to_toml()
+            .lines()
+            .filter(|l| !l.starts_with("gravity"))
+            .map(|l| format!("{l}\n"))
+            .collect();
+        assert_ne!(old, cfg.to_toml());
+        fs::write(&path, &old).expect("write");
+        assert!(same_config(&path, &cfg));
+        let mut other = cfg.clone();
+        other.physics.gravity = 9.81;
+        assert!(!same_config(&path, &other));
+        other = cfg.clone();
+        other.stop.pc_tol = 1e-3;
+        assert!(!same_config(&path, &other));
+        fs::remove_dir_all(&dir).expect("clean up");
+    }
 }

@@ -31,6 +31,7 @@ pub extern "C" fn _start() -> ! {
         wall_mass: polypack_core::Ratio::from_num(100),
         wall_load: polypack_core::Force::ZERO,
         wall_speed_cap: polypack_core::Speed::ZERO,
+        gravity_kick: polypack_core::Speed::ZERO,
     };
     core::hint::black_box(polypack_core::Model::new(&spec).is_ok());
     loop {}
