@@ -89,6 +89,8 @@ pub struct Watch {
 pub struct Progress {
     /// Size ratio.
     pub alpha: f64,
+    /// Placement seed (a sweep over seeds runs several packings of one α at once).
+    pub seed: u64,
     /// Steps so far.
     pub step: u64,
     /// Packing fraction.
@@ -117,8 +119,9 @@ impl fmt::Display for Progress {
         let mark = |ok: bool| if ok { "ok" } else { "no" };
         write!(
             f,
-            "alpha {} step {} phi {:.5} KE/(sigma V) {:.2e} [{}] dphi {:.1e} [{}] contact changes {} P_c shift {:.1e} [{}] calm {}/{} {:.0} steps/s ETA <= {:.0} s",
+            "alpha {} seed {} step {} phi {:.5} KE/(sigma V) {:.2e} [{}] dphi {:.1e} [{}] contact changes {} P_c shift {:.1e} [{}] calm {}/{} {:.0} steps/s ETA <= {:.0} s",
             self.alpha,
+            self.seed,
             self.step,
             self.phi,
             self.ke_ratio,
@@ -251,6 +254,7 @@ pub fn compact(
         let rate = (p.sim.steps - start_step) as f64 / elapsed;
         progress(&Progress {
             alpha: p.alpha,
+            seed: p.seed,
             step: p.sim.steps,
             phi,
             ke_ratio: ke,
