@@ -1,12 +1,28 @@
-//! Where do contact-number changes between stop checks come from? Loads a packing directory and
-//! prints, per 1000 steps, the change count over all particles, over the rattler-free backbone,
-//! and over contacts with overlap above fractions of the mean overlap.
-use polypack_core::ContactPartner;
+//! Where the contact-number changes between stop checks come from, on a saved packing:
+//! `cargo run --release -p polypack-host --example network_probe -- results/paper/alpha-1-seed-1 5`
+//! (packing directory, rounds of 1000 steps). Per round it prints the changes (sum of |Δc| / 2,
+//! the `--net-tol` measure) over all particles, over the rattler-free backbone, and over
+//! contacts with overlap above 1e-3, 1e-2 and 1e-1 of the mean overlap; the rattlers; and the
+//! P_c shift (the `--pc-tol` measure) over all particles and over the backbone.
+
+use polypack_core::{ContactPartner, Error};
 use polypack_host::analysis::{remove_rattlers, Link};
+use polypack_host::packing::Packing;
+use polypack_host::protocol::distribution_shift;
 use polypack_host::sweep::load_packing;
 
-fn counts(p: &mut polypack_host::packing::Packing) -> (Vec<u16>, Vec<u16>, Vec<Vec<u16>>) {
-    let c = p.sim.census().unwrap();
+/// Overlap thresholds, as fractions of the mean overlap, for the weak-contact columns.
+const WEAK: [f64; 3] = [1e-3, 1e-2, 1e-1];
+
+/// Contact numbers of one configuration, counted several ways.
+struct Counts {
+    all: Vec<u16>,
+    backbone: Vec<u16>,
+    above: Vec<Vec<u16>>,
+}
+
+fn counts(p: &mut Packing) -> Result<Counts, Error> {
+    let c = p.sim.census()?;
     let n = p.sim.len();
     let links: Vec<Link> = c
         .contacts
@@ -19,75 +35,76 @@ fn counts(p: &mut polypack_host::packing::Packing) -> (Vec<u16>, Vec<u16>, Vec<V
             },
         })
         .collect();
-    let all: Vec<u16> = (0..n)
+    let all = (0..n)
         .map(|i| c.pair_counts[i] + u16::from(c.wall_counts[i]))
         .collect();
-    let (removed, bc) = remove_rattlers(n, &links);
-    let backbone: Vec<u16> = (0..n)
-        .map(|i| if removed[i] { 0 } else { bc[i] as u16 })
+    let (removed, kept) = remove_rattlers(n, &links);
+    let backbone = (0..n)
+        .map(|i| if removed[i] { 0 } else { kept[i] as u16 })
         .collect();
-    let mean: f64 = c
-        .contacts
+    let overlap = |k: &polypack_core::Contact| k.overlap.to_num::<f64>();
+    let mean = c.contacts.iter().map(overlap).sum::<f64>() / c.contacts.len().max(1) as f64;
+    let above = WEAK
         .iter()
-        .map(|k| k.overlap.to_num::<f64>())
-        .sum::<f64>()
-        / c.contacts.len() as f64;
-    let mut thr = vec![];
-    for f in [1e-3, 1e-2, 1e-1] {
-        let mut v = vec![0u16; n];
-        for (k, l) in c.contacts.iter().zip(&links) {
-            if k.overlap.to_num::<f64>() > f * mean {
-                v[l.i] += 1;
-                if let Some(j) = l.j {
-                    v[j] += 1;
+        .map(|f| {
+            let mut v = vec![0u16; n];
+            for (k, l) in c.contacts.iter().zip(&links) {
+                if overlap(k) > f * mean {
+                    v[l.i] += 1;
+                    if let Some(j) = l.j {
+                        v[j] += 1;
+                    }
                 }
             }
-        }
-        thr.push(v);
-    }
-    (all, backbone, thr)
+            v
+        })
+        .collect();
+    Ok(Counts {
+        all,
+        backbone,
+        above,
+    })
 }
 
-fn ch(a: &[u16], b: &[u16]) -> u64 {
-    a.iter()
+fn changes(a: &[u16], b: &[u16]) -> u64 {
+    let d: u64 = a
+        .iter()
         .zip(b)
         .map(|(x, y)| u64::from(x.abs_diff(*y)))
-        .sum::<u64>()
-        .div_ceil(2)
+        .sum();
+    d.div_ceil(2)
 }
 
-/// Total-variation distance between the contact-number distributions of two count vectors.
-fn tv(a: &[u16], b: &[u16]) -> f64 {
-    let mut h = [0i64; 64];
-    for (x, y) in a.iter().zip(b) {
-        h[(*x as usize).min(63)] += 1;
-        h[(*y as usize).min(63)] -= 1;
-    }
-    h.iter().map(|d| d.unsigned_abs()).sum::<u64>() as f64 / (2.0 * a.len() as f64)
-}
-
-fn main() {
-    let a: Vec<String> = std::env::args().collect();
-    let (_, mut p) = load_packing(std::path::Path::new(&a[1])).unwrap();
-    let rounds: usize = a.get(2).map_or(5, |s| s.parse().unwrap());
-    let mut prev = counts(&mut p);
-    println!("step all backbone >1e-3mean >1e-2mean >1e-1mean rattlers tv_all tv_backbone");
+fn main() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let (dir, rounds) = match args.as_slice() {
+        [dir] => (dir, 5),
+        [dir, r] => (dir, r.parse().map_err(|e| format!("rounds {r}: {e}"))?),
+        _ => return Err("usage: network_probe DIR [ROUNDS]".into()),
+    };
+    let (_, mut p) = load_packing(std::path::Path::new(dir)).map_err(|e| e.to_string())?;
+    let mut prev = counts(&mut p).map_err(|e| e.to_string())?;
+    println!("step all backbone >1e-3mean >1e-2mean >1e-1mean rattlers shift_all shift_backbone");
     for _ in 0..rounds {
-        p.sim.run(1000).unwrap();
-        let now = counts(&mut p);
-        let ratt = now.1.iter().filter(|&&c| c == 0).count();
+        p.sim.run(1000).map_err(|e| e.to_string())?;
+        let now = counts(&mut p).map_err(|e| e.to_string())?;
+        let weak: Vec<String> = prev
+            .above
+            .iter()
+            .zip(&now.above)
+            .map(|(a, b)| changes(a, b).to_string())
+            .collect();
         println!(
-            "{} {} {} {} {} {} {} {:.2e} {:.2e}",
+            "{} {} {} {} {} {:.2e} {:.2e}",
             p.sim.steps,
-            ch(&prev.0, &now.0),
-            ch(&prev.1, &now.1),
-            ch(&prev.2[0], &now.2[0]),
-            ch(&prev.2[1], &now.2[1]),
-            ch(&prev.2[2], &now.2[2]),
-            ratt,
-            tv(&prev.0, &now.0),
-            tv(&prev.1, &now.1)
+            changes(&prev.all, &now.all),
+            changes(&prev.backbone, &now.backbone),
+            weak.join(" "),
+            now.backbone.iter().filter(|&&c| c == 0).count(),
+            distribution_shift(&prev.all, &now.all),
+            distribution_shift(&prev.backbone, &now.backbone)
         );
         prev = now;
     }
+    Ok(())
 }
