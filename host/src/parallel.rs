@@ -1,7 +1,7 @@
 //! Stepping on several threads, bit-identical to [`polypack_core::step()`].
 //!
 //! A step has two parallel phases, separated by barriers:
-//! 1. forces: particles are split into [`BLOCKS_PER_WORKER`] blocks per worker of equal
+//! 1. forces: particles are split into 16 blocks per worker (`BLOCKS_PER_WORKER`) of equal
 //!    half-list work. Each worker adds the forces of the blocks of its own index range, from the
 //!    front, into buffers of its own (a pair's force also lands on its partner, wherever it
 //!    is); a worker done with its own range takes blocks from the back of the others' ranges.
