@@ -252,12 +252,13 @@ impl Sweep {
             ));
         }
         let start = Instant::now();
-        let mut save = |p: &crate::packing::Packing, w: &Watch| -> io::Result<()> {
+        // The checkpoint and the wall time it took to get there, written together.
+        let save_at = |p: &crate::packing::Packing, w: &Watch, wall: f64| -> io::Result<()> {
             atomic::write(&ckpt, &checkpoint_bytes(p, w))?;
-            atomic::write(
-                &dir.join("wall_time.txt"),
-                format!("{}", wall_before + start.elapsed().as_secs_f64()).as_bytes(),
-            )
+            atomic::write(&dir.join("wall_time.txt"), format!("{wall}").as_bytes())
+        };
+        let mut save = |p: &crate::packing::Packing, w: &Watch| {
+            save_at(p, w, wall_before + start.elapsed().as_secs_f64())
         };
         let live = reporter.packing(cfg.stop.max_steps);
         let mut progress = |pr: &crate::protocol::Progress| live.update(pr);
@@ -272,11 +273,14 @@ impl Sweep {
         )
         .map_err(|e| SweepError::Run(format!("alpha {} seed {}: {e}", cfg.alpha, cfg.seed)))?;
         // Regenerating the outputs of a finished packing adds nothing to its compaction time.
+        // The final checkpoint records the same wall time as the result row, so a later
+        // re-analysis from it reports that time exactly.
         let wall = if finished_before {
             wall_before
         } else {
-            save(&p, &watch).map_err(io)?;
-            wall_before + start.elapsed().as_secs_f64()
+            let wall = wall_before + start.elapsed().as_secs_f64();
+            save_at(&p, &watch, wall).map_err(io)?;
+            wall
         };
         let done = finish(&mut p, dir, wall).map_err(io)?;
         drop(live);
