@@ -8,7 +8,7 @@
 use polypack_core::{ContactPartner, Error};
 use polypack_host::analysis::{remove_rattlers, Link};
 use polypack_host::packing::Packing;
-use polypack_host::protocol::distribution_shift;
+use polypack_host::protocol::{changes, distribution_shift};
 use polypack_host::sweep::load_packing;
 
 /// Overlap thresholds, as fractions of the mean overlap, for the weak-contact columns.
@@ -64,15 +64,6 @@ fn counts(p: &mut Packing) -> Result<Counts, Error> {
         backbone,
         above,
     })
-}
-
-fn changes(a: &[u16], b: &[u16]) -> u64 {
-    let d: u64 = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| u64::from(x.abs_diff(*y)))
-        .sum();
-    d.div_ceil(2)
 }
 
 fn main() -> Result<(), String> {

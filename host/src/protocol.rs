@@ -275,7 +275,9 @@ pub fn compact(
     }
 }
 
-fn changes(prev: &[u16], now: &[u16]) -> u64 {
+/// Contact-number changes between `prev` and `now` (sum over particles of |Δc| / 2, the
+/// `net_tol` measure; all of `now` when they are not the same particles).
+pub fn changes(prev: &[u16], now: &[u16]) -> u64 {
     if prev.len() != now.len() {
         return now.len() as u64;
     }
