@@ -132,7 +132,9 @@ fn scaling(c: &mut Criterion, dense: &Packing) {
             "scaling: {n} spheres, {:.0} bytes per sphere",
             p.sim.bytes_per_particle()
         );
-        let steps = (STEPS * 27_000 / n).max(1);
+        // At least 5 steps: every call moves the particles into the stepping order and back
+        // (see `polypack_host::storage_order`), which one step alone would overweight.
+        let steps = (STEPS * 27_000 / n).max(5);
         g.throughput(Throughput::Elements(n * steps));
         g.bench_function(format!("{n}"), |b| {
             b.iter(|| p.sim.run(steps).expect("steps"))

@@ -13,6 +13,7 @@ mod lammps;
 mod neighbors;
 mod rng;
 mod stability;
+mod storage_order;
 mod support;
 mod threads;
 mod walls;

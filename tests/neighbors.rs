@@ -115,6 +115,7 @@ fn listed(case: &Case, list_pos: &[[Length; 3]], query_pos: &[[Length; 3]]) -> V
         list_start: &mut ls,
         list: &mut list,
         reference: &mut refp,
+        ids: &[],
     });
     let classes = PerParticle(&case.classes);
     nl.build(&case.model, &classes, list_pos).expect("build");

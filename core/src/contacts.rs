@@ -11,7 +11,8 @@ use crate::units::{Force, Length, LENGTH_FRAC};
 /// The other body of a contact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum ContactPartner {
-    /// Another particle, by index (always larger level, or same level and larger index).
+    /// Another particle, by index (always larger level, or same level and larger id: see
+    /// [`crate::NeighborBuffers::ids`]).
     Particle(u32),
     /// The bottom wall.
     BottomWall,

@@ -4,7 +4,11 @@
 //! in a grid of cell size `2 R_max(l) + skin`. A particle scans its own level and every larger
 //! one, at most 3 cells per axis each, so a small particle never scans the hundreds of small
 //! cells that a single grid sized for `d_max` would make it visit. A pair is found once: by
-//! the particle of the smaller level, or within a level by the lower index.
+//! the particle of the smaller level, or within a level by the lower id (see
+//! [`NeighborBuffers::ids`]). Which of the two owns a pair decides the sign of the separation
+//! its force is computed from, and so the rounding of that force: tying ownership to ids, not
+//! to where particles are stored, lets the caller store them in any order (a spatial one, for
+//! the cache) and get the same bits.
 //!
 //! The list is rebuilt when some particle has moved more than half the skin since the last
 //! build, so any pair not in the list is still apart.
@@ -30,6 +34,9 @@ pub struct NeighborBuffers<'a> {
     pub list: &'a mut [u32],
     /// Positions at the last build; one per particle.
     pub reference: &'a mut [[Length; 3]],
+    /// The id of the particle stored at each index, one per particle, or empty when ids are
+    /// the indices. Within a level the pair belongs to the lower id.
+    pub ids: &'a [u32],
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -56,6 +63,10 @@ impl ListState {
     /// Whether the list is valid for the current positions.
     pub fn valid(&self) -> bool {
         self.valid
+    }
+    /// Marks the list invalid (it is rebuilt at the next use); the build count stays.
+    pub fn invalidate(&mut self) {
+        self.valid = false;
     }
 }
 
@@ -109,7 +120,7 @@ impl<'a> NeighborList<'a> {
     }
 
     /// The neighbours of particle `i` (all with a larger level, or the same level and a
-    /// larger index).
+    /// larger id).
     #[inline(always)]
     pub fn neighbors(&self, i: usize) -> &[u32] {
         let s = self.bufs.list_start[i] as usize;
@@ -170,6 +181,9 @@ impl<'a> NeighborList<'a> {
             (b.list_start.len(), n + 1),
         ] {
             Self::check_len(Buffer::Particles, need, len)?;
+        }
+        if !b.ids.is_empty() {
+            Self::check_len(Buffer::Particles, n, b.ids.len())?;
         }
         if classes.covers().is_some_and(|c| c < n) {
             return Err(Error::BufferTooSmall {
@@ -252,6 +266,14 @@ impl<'a> NeighborList<'a> {
         starts[0] = 0;
 
         // Half list.
+        let ids = b.ids;
+        let owns = |i: usize, j: usize| {
+            if ids.is_empty() {
+                j > i
+            } else {
+                ids[j] > ids[i]
+            }
+        };
         let mut count = 0usize;
         let cap = b.list.len();
         for i in 0..n {
@@ -276,7 +298,7 @@ impl<'a> NeighborList<'a> {
                                 (b.cell_start[cell] as usize, b.cell_start[cell + 1] as usize);
                             for &j in &b.cell_items[s..e] {
                                 let j = j as usize;
-                                if l == li && j <= i {
+                                if l == li && !owns(i, j) {
                                     continue;
                                 }
                                 let cj = classes.class_of(j);

@@ -41,6 +41,7 @@ impl ListBuffers {
             list_start: &mut self.list_start,
             list: &mut self.list,
             reference: &mut self.reference,
+            ids: &[],
         })
     }
 }

@@ -20,4 +20,5 @@ pub mod scene;
 pub mod sim;
 pub mod spec;
 pub mod spin_barrier;
+pub mod storage_order;
 pub mod sweep;

@@ -69,9 +69,10 @@ const PARTICLE_COST: u64 = 2;
 /// few enough that claiming (one atomic add) costs nothing.
 const BLOCKS_PER_WORKER: usize = 16;
 
-/// Splits particles into `parts` ranges of about equal work. A pair is owned by its
-/// lower-index (or smaller) particle, so low indices own more of the half list: equal index
-/// ranges would leave the first worker with most of the work.
+/// Splits particles into `parts` ranges of about equal work. A pair is owned by one of its
+/// particles (the smaller, or the lower id), so list lengths vary from particle to particle
+/// and from place to place (small particles own their pairs with large ones): equal index
+/// ranges would not be equal work.
 fn force_ranges(offsets: &[u32], n: usize, parts: usize) -> Vec<Range<usize>> {
     let cost = |i: usize| u64::from(offsets[i]) + PARTICLE_COST * i as u64;
     let total = cost(n);

@@ -1,12 +1,18 @@
 //! An owning simulation: the core's state and scratch buffers in `Vec`s, grown on demand
 //! when the core reports a buffer too small (the core fails before touching the state, so a
 //! retry is exact).
+//!
+//! Between calls the particles are in their own order (index = id). While they step they are
+//! stored in a spatial order (see [`crate::storage_order`]), kept with the neighbour list
+//! between calls and refreshed every [`SORT_EVERY`] steps; every call that steps or counts
+//! puts them into it on entry and back on exit.
 
+use crate::storage_order::{permute, spatial_order, Direction, SORT_EVERY};
 use polypack_core::contacts::{count_contacts, Contact, ContactTotals};
 use polypack_core::error::{Buffer, Error};
 use polypack_core::{
-    ClassMap, Length, ListState, Model, NeighborBuffers, NeighborList, PerParticle, Speed, State,
-    StepReport, TopWall, Uniform, Workspace,
+    ClassMap, ContactPartner, Length, ListState, Model, NeighborBuffers, NeighborList, PerParticle,
+    Speed, State, StepReport, TopWall, Uniform, Workspace,
 };
 
 /// All buffers of one packing.
@@ -34,6 +40,11 @@ pub struct Simulation {
     reference: Vec<[Length; 3]>,
     list_state: ListState,
     scratch: Vec<crate::parallel::Scratch>,
+    /// The id of the particle at each storage place (empty before the first sort: the
+    /// identity). The neighbour buffers index particles by storage place.
+    order: Vec<u32>,
+    /// Step at which the storage order is refreshed next.
+    next_sort: u64,
 }
 
 /// Per-particle contact numbers and the contact list of a configuration.
@@ -76,6 +87,8 @@ impl Simulation {
             positions,
             list_state: ListState::default(),
             scratch: Vec::new(),
+            order: Vec::new(),
+            next_sort: 0,
         }
     }
 
@@ -128,13 +141,14 @@ impl Simulation {
                 + self.cell_items.len()
                 + self.cell_of.len()
                 + self.list_start.len()
-                + self.list.len());
+                + self.list.len()
+                + self.order.len());
         b as f64 / n
     }
 
     /// Forces a neighbour-list rebuild at the next step (after editing positions).
     pub fn invalidate(&mut self) {
-        self.list_state = ListState::default();
+        self.list_state.invalidate();
     }
 
     fn grow(&mut self, err: &Error) -> bool {
@@ -161,6 +175,29 @@ impl Simulation {
 
     /// Runs up to `n` steps, stopping at the first error. Returns the last report.
     pub fn run(&mut self, n: u64) -> Result<StepReport, Error> {
+        self.enter_storage_order();
+        let mut report = Ok(StepReport::default());
+        let mut done = 0;
+        while done < n {
+            if self.steps >= self.next_sort {
+                self.sort();
+            }
+            let k = (n - done).min(self.next_sort - self.steps);
+            report = self.run_stored(k);
+            if report.is_err() {
+                break;
+            }
+            done += k;
+        }
+        self.leave_storage_order();
+        match report {
+            Ok(r) => Ok(r),
+            Err(e) => Err(self.error_in_id_order(e)),
+        }
+    }
+
+    /// Up to `n` steps in the current storage order.
+    fn run_stored(&mut self, n: u64) -> Result<StepReport, Error> {
         if self.classes.is_empty() {
             self.run_with(&Uniform, n)
         } else {
@@ -168,6 +205,120 @@ impl Simulation {
             let r = self.run_with(&PerParticle(&classes), n);
             self.classes = classes;
             r
+        }
+    }
+
+    /// The error of the failed step, `e` in storage order, as the step meets it with the
+    /// particles in id order: which of several faults a step meets first depends on the
+    /// order, and the storage order on when the particles were last sorted (a run resumed from
+    /// a checkpoint sorts at other steps), so the failing step is replayed in id order (the
+    /// state is left as it was). Every thread count then reports the fault of the lowest
+    /// particle id.
+    fn error_in_id_order(&mut self, e: Error) -> Error {
+        let by_id = self.error_by_id(e);
+        let saved = (self.positions.clone(), self.velocities.clone(), self.wall);
+        let steps = self.steps;
+        self.order.clear();
+        self.next_sort = steps;
+        self.invalidate();
+        let replay = self.run_stored(1);
+        (self.positions, self.velocities, self.wall) = saved;
+        self.steps = steps;
+        self.invalidate();
+        replay.err().unwrap_or(by_id)
+    }
+
+    /// Puts the particles into storage order.
+    fn enter_storage_order(&mut self) {
+        if !self.order.is_empty() {
+            let order = std::mem::take(&mut self.order);
+            self.permute(&order, Direction::Gather);
+            self.order = order;
+        }
+    }
+
+    /// Puts the particles back into their own order.
+    fn leave_storage_order(&mut self) {
+        if !self.order.is_empty() {
+            let order = std::mem::take(&mut self.order);
+            self.permute(&order, Direction::Scatter);
+            self.order = order;
+        }
+    }
+
+    /// Reorders every per-particle array of the state by `perm`; the force buffer, idle
+    /// between steps, lends its space.
+    fn permute(&mut self, perm: &[u32], how: Direction) {
+        let bits = |x: [Length; 3]| x.map(|c| c.to_bits());
+        let length = |b: [i64; 3]| b.map(Length::from_bits);
+        permute(
+            &mut self.positions,
+            perm,
+            how,
+            &mut self.forces,
+            bits,
+            length,
+        );
+        let bits = |x: [Speed; 3]| x.map(|c| c.to_bits());
+        let speed = |b: [i64; 3]| b.map(Speed::from_bits);
+        permute(
+            &mut self.velocities,
+            perm,
+            how,
+            &mut self.forces,
+            bits,
+            speed,
+        );
+        if !self.classes.is_empty() {
+            let mut scratch = vec![0u8; self.classes.len()];
+            permute(&mut self.classes, perm, how, &mut scratch, |c| c, |c| c);
+        }
+    }
+
+    /// Re-sorts the stored particles (in storage order) into the spatial order of their
+    /// current positions; the neighbour list is rebuilt at the next step.
+    fn sort(&mut self) {
+        let perm = spatial_order(&self.model, &self.positions);
+        self.permute(&perm, Direction::Gather);
+        self.order = if self.order.is_empty() {
+            perm
+        } else {
+            perm.iter().map(|&p| self.order[p as usize]).collect()
+        };
+        self.next_sort = self.steps + SORT_EVERY;
+        self.invalidate();
+    }
+
+    /// The id of the particle at storage place `k` (`usize::MAX`, "none", stays).
+    fn id(&self, k: usize) -> usize {
+        self.order.get(k).map_or(k, |&id| id as usize)
+    }
+
+    /// `e` with storage places replaced by particle ids.
+    fn error_by_id(&self, e: Error) -> Error {
+        match e {
+            Error::Overflow { quantity, particle } => Error::Overflow {
+                quantity,
+                particle: self.id(particle),
+            },
+            Error::BlowUp {
+                particle,
+                speed_bits,
+                limit_bits,
+            } => Error::BlowUp {
+                particle: self.id(particle),
+                speed_bits,
+                limit_bits,
+            },
+            Error::ExcessiveOverlap { i, j } => Error::ExcessiveOverlap {
+                i: self.id(i),
+                j: self.id(j),
+            },
+            Error::OutOfBox { particle, axis } => Error::OutOfBox {
+                particle: self.id(particle),
+                axis,
+            },
+            other => other,
         }
     }
 
@@ -189,6 +340,7 @@ impl Simulation {
                         list_start: &mut self.list_start,
                         list: &mut self.list,
                         reference: &mut self.reference,
+                        ids: &self.order,
                     },
                     self.list_state,
                 );
@@ -246,8 +398,10 @@ impl Simulation {
         self.census().map(|_| ())
     }
 
-    /// Contact census of the current configuration.
+    /// Contact census of the current configuration, by particle id; contacts sorted by
+    /// particle, then partner.
     pub fn census(&mut self) -> Result<Census, Error> {
+        self.enter_storage_order();
         let classes = std::mem::take(&mut self.classes);
         let r = if classes.is_empty() {
             self.census_with(&Uniform)
@@ -255,7 +409,37 @@ impl Simulation {
             self.census_with(&PerParticle(&classes))
         };
         self.classes = classes;
-        r
+        self.leave_storage_order();
+        let mut census = r.map_err(|e| self.error_by_id(e))?;
+        if !self.order.is_empty() {
+            let mut scratch = vec![0u16; self.len()];
+            let back = Direction::Scatter;
+            permute(
+                &mut census.pair_counts,
+                &self.order,
+                back,
+                &mut scratch,
+                |c| c,
+                |c| c,
+            );
+            let (into, narrow) = (u16::from, |c: u16| c as u8);
+            permute(
+                &mut census.wall_counts,
+                &self.order,
+                back,
+                &mut scratch,
+                into,
+                narrow,
+            );
+            for c in &mut census.contacts {
+                c.i = self.order[c.i as usize];
+                if let ContactPartner::Particle(j) = &mut c.partner {
+                    *j = self.order[*j as usize];
+                }
+            }
+        }
+        census.contacts.sort_unstable_by_key(|c| (c.i, c.partner));
+        Ok(census)
     }
 
     fn census_with<C: ClassMap>(&mut self, classes: &C) -> Result<Census, Error> {
@@ -275,6 +459,7 @@ impl Simulation {
                     list_start: &mut self.list_start,
                     list: &mut self.list,
                     reference: &mut self.reference,
+                    ids: &self.order,
                 },
                 self.list_state,
             );
@@ -293,6 +478,7 @@ impl Simulation {
                     list_start: &mut self.list_start,
                     list: &mut self.list,
                     reference: &mut self.reference,
+                    ids: &self.order,
                 },
                 self.list_state,
             );
