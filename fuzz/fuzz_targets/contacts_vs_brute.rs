@@ -1,6 +1,7 @@
 //! An arbitrary small scene: the size-aware neighbour search finds exactly the contacts of an
-//! O(N²) brute force, particle and wall contacts alike; a box too narrow for the minimum-image
-//! convention is refused with a typed error. Run:
+//! O(N²) brute force, particle and wall contacts alike, whatever ids the stored particles
+//! carry (ids decide which particle of a pair owns it); a box too narrow for the
+//! minimum-image convention is refused with a typed error. Run:
 //! `RUSTC_BOOTSTRAP=1 cargo fuzz run contacts_vs_brute corpus/contacts_vs_brute`.
 #![no_main]
 
@@ -9,7 +10,7 @@ use libfuzzer_sys::{fuzz_target, Corpus};
 use polypack_core::{
     count_contacts, Error, Force, Length, Model, ModelSpec, PerParticle, Ratio, Speed,
 };
-use polypack_fuzz::{brute_counts, is_capped_grid, ListBuffers};
+use polypack_fuzz::{brute_counts, is_capped_grid, shuffled_ids, ListBuffers};
 
 /// A scene: 10 classes with diameters in [1, α], α ≤ 20, up to 64 particles anywhere in the
 /// box (raw coordinates, so seams and cell boundaries are hit exactly).
@@ -24,6 +25,8 @@ struct Scene {
     extra_x: i8,
     extra_y: i8,
     particles: Vec<(u8, u32, u32, u32)>,
+    /// Ids of the stored particles: 0 the identity, else a permutation drawn from it.
+    id_seed: u64,
 }
 
 fuzz_target!(|s: Scene| -> Corpus {
@@ -80,6 +83,9 @@ fuzz_target!(|s: Scene| -> Corpus {
         .collect();
     let n = pos.len();
     let mut bufs = ListBuffers::new(&model, n, Length::from_bits(h));
+    if s.id_seed != 0 {
+        bufs.ids = shuffled_ids(n, s.id_seed);
+    }
     let mut nl = bufs.list();
     let cm = PerParticle(&classes);
     match nl.build(&model, &cm, &pos) {

@@ -13,6 +13,8 @@ pub struct ListBuffers {
     list_start: Vec<u32>,
     list: Vec<u32>,
     reference: Vec<[Length; 3]>,
+    /// Particle ids by storage place (empty: the identity); see [`NeighborBuffers::ids`].
+    pub ids: Vec<u32>,
 }
 
 impl ListBuffers {
@@ -29,6 +31,7 @@ impl ListBuffers {
             list_start: vec![0; n + 1],
             list: vec![0; n * n],
             reference: vec![[Length::ZERO; 3]; n],
+            ids: Vec::new(),
         }
     }
 
@@ -41,9 +44,23 @@ impl ListBuffers {
             list_start: &mut self.list_start,
             list: &mut self.list,
             reference: &mut self.reference,
-            ids: &[],
+            ids: &self.ids,
         })
     }
+}
+
+/// A permutation of `0..n` drawn from `seed` (Fisher–Yates over a linear congruential
+/// stream): ids for particles stored out of id order.
+pub fn shuffled_ids(n: usize, seed: u64) -> Vec<u32> {
+    let mut ids: Vec<u32> = (0..n as u32).collect();
+    let mut x = seed;
+    for i in (1..n).rev() {
+        x = x
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ids.swap(i, (x >> 33) as usize % (i + 1));
+    }
+    ids
 }
 
 /// Contact numbers by brute force: every pair, minimum image by `rem_euclid` (not the core's
