@@ -46,6 +46,18 @@ impl Default for RunConfig {
 }
 
 impl RunConfig {
+    /// The packing this configuration starts from: placed, not yet stepped (an `--init`
+    /// file's state is loaded by the caller, which holds the file).
+    pub fn setup(&self) -> Result<crate::packing::Packing, crate::scene::InputError> {
+        crate::packing::setup(
+            &self.physics,
+            self.alpha,
+            self.particles,
+            self.seed,
+            &self.numerics,
+        )
+    }
+
     /// TOML text; floats in Rust's shortest round-trip form, so reading it back is exact.
     pub fn to_toml(&self) -> String {
         let mut s = String::new();

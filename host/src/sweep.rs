@@ -4,7 +4,7 @@
 
 use crate::atomic;
 use crate::config::RunConfig;
-use crate::packing::{check_particles, setup};
+use crate::packing::check_particles;
 use crate::progress::Reporter;
 use crate::protocol::{checkpoint_bytes, compact, restore, Watch};
 use crate::report::{finish, SUMMARY_HEADER};
@@ -221,13 +221,7 @@ impl Sweep {
                 return Ok(r);
             }
         }
-        let mut p = setup(
-            &cfg.physics,
-            cfg.alpha,
-            cfg.particles,
-            cfg.seed,
-            &cfg.numerics,
-        )?;
+        let mut p = cfg.setup()?;
         p.sim.set_threads(step_threads);
         if let Some(path) = &cfg.init {
             let text = fs::read_to_string(path).map_err(|e| {
@@ -348,13 +342,7 @@ pub fn load_packing(dir: &Path) -> Result<(RunConfig, crate::packing::Packing), 
             dir.display()
         )));
     }
-    let mut p = setup(
-        &cfg.physics,
-        cfg.alpha,
-        cfg.particles,
-        cfg.seed,
-        &cfg.numerics,
-    )?;
+    let mut p = cfg.setup()?;
     let ckpt = dir.join("checkpoint.bin");
     let bad = |e: String| InputError(format!("{}: {e}", ckpt.display()));
     let bytes = fs::read(&ckpt).map_err(|e| bad(e.to_string()))?;
