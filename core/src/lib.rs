@@ -34,6 +34,7 @@ pub mod pair;
 pub mod state;
 pub mod step;
 pub mod units;
+pub mod vectors;
 
 pub use classes::{ClassMap, PerParticle, Uniform};
 pub use contacts::{count_contacts, Contact, ContactPartner, ContactTotals};
@@ -46,3 +47,4 @@ pub use step::{
     Workspace,
 };
 pub use units::{Force, Length, Ratio, Speed};
+pub use vectors::Vectors;

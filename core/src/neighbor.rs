@@ -18,6 +18,7 @@ use crate::error::{Buffer, Error};
 use crate::model::{Model, MAX_LEVELS};
 use crate::pair::{norm2, separation};
 use crate::units::Length;
+use crate::vectors::Vectors;
 
 /// Caller-provided storage of the neighbour search.
 #[derive(Debug)]
@@ -129,11 +130,11 @@ impl<'a> NeighborList<'a> {
     }
 
     /// Rebuilds the list if it is invalid. Returns whether it rebuilt.
-    pub fn ensure<C: ClassMap>(
+    pub fn ensure<C: ClassMap, P: Vectors<Length> + ?Sized>(
         &mut self,
         model: &Model,
         classes: &C,
-        positions: &[[Length; 3]],
+        positions: &P,
     ) -> Result<bool, Error> {
         if self.st.valid {
             return Ok(false);
@@ -166,13 +167,13 @@ impl<'a> NeighborList<'a> {
     }
 
     /// Bins every particle and builds the half list.
-    pub fn build<C: ClassMap>(
+    pub fn build<C: ClassMap, P: Vectors<Length> + ?Sized>(
         &mut self,
         model: &Model,
         classes: &C,
-        positions: &[[Length; 3]],
+        positions: &P,
     ) -> Result<(), Error> {
-        let n = positions.len();
+        let n = positions.count();
         let b = &mut self.bufs;
         for (len, need) in [
             (b.cell_items.len(), n),
@@ -194,7 +195,8 @@ impl<'a> NeighborList<'a> {
         }
         let (mut z_lo, mut z_hi) = (i64::MAX, i64::MIN);
         let z_limit = 1i64 << (crate::units::LENGTH_FRAC + 20);
-        for (i, x) in positions.iter().enumerate() {
+        for i in 0..n {
+            let x = positions.at(i);
             for axis in 0..2 {
                 if !(0..model.box_len[axis]).contains(&x[axis].to_bits()) {
                     return Err(Error::OutOfBox { particle: i, axis });
@@ -240,7 +242,8 @@ impl<'a> NeighborList<'a> {
         // Counting sort of particles by cell, stable in index order.
         let starts = &mut b.cell_start[..=total];
         starts.fill(0);
-        for (i, x) in positions.iter().enumerate() {
+        for i in 0..n {
+            let x = positions.at(i);
             let c = classes.class_of(i);
             let l = model.level_of[c] as usize;
             let g = &self.st.grids[l];
@@ -280,7 +283,7 @@ impl<'a> NeighborList<'a> {
             b.list_start[i] = count.min(u32::MAX as usize) as u32;
             let ci = classes.class_of(i);
             let li = model.level_of[ci] as usize;
-            let xi = &positions[i];
+            let xi = &positions.at(i);
             for l in li..model.n_levels {
                 let g = self.st.grids[l];
                 let cut = model.radius[ci] + model.level_rmax[l] + model.skin;
@@ -302,7 +305,7 @@ impl<'a> NeighborList<'a> {
                                     continue;
                                 }
                                 let cj = classes.class_of(j);
-                                let d = separation(xi, &positions[j], model.box_len);
+                                let d = separation(xi, &positions.at(j), model.box_len);
                                 if norm2(&d) < model.cutoff2[ci][cj] {
                                     if count < cap {
                                         b.list[count] = j as u32;
@@ -317,7 +320,9 @@ impl<'a> NeighborList<'a> {
         }
         Self::check_len(Buffer::NeighborList, count, cap)?;
         b.list_start[n] = count as u32;
-        b.reference[..n].copy_from_slice(positions);
+        for (i, r) in b.reference[..n].iter_mut().enumerate() {
+            *r = positions.at(i);
+        }
         self.st.valid = true;
         self.st.builds += 1;
         Ok(())

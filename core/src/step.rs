@@ -34,6 +34,7 @@ use crate::state::State;
 use crate::units::{
     mul_round, Speed, FORCE_FRAC, KICK_FRAC, LENGTH_FRAC, RATIO_FRAC, RECIP_FRAC, SPEED_FRAC,
 };
+use crate::vectors::Vectors;
 
 /// Scratch storage for a step, owned by the caller.
 #[derive(Debug)]
@@ -151,23 +152,28 @@ pub fn step<C: ClassMap>(
 /// error the range last handed out holds the particle it names. Returns the contact force on
 /// the top wall and its dashpot sum.
 #[allow(clippy::too_many_arguments)]
-pub fn accumulate_forces<C: ClassMap>(
+pub fn accumulate_forces<C, P, V>(
     model: &Model,
     classes: &C,
-    positions: &[[crate::units::Length; 3]],
-    velocities: &[[Speed; 3]],
+    positions: &P,
+    velocities: &V,
     wall: &crate::state::TopWall,
     neighbors: &NeighborList<'_>,
     mut next_range: impl FnMut() -> Option<core::ops::Range<usize>>,
     forces: &mut [[i64; 3]],
     damp: &mut [i64],
-) -> Result<(i64, i64), Error> {
-    let n = positions.len();
-    if forces.len() < n || velocities.len() < n || (model.damped() && damp.len() < n) {
+) -> Result<(i64, i64), Error>
+where
+    C: ClassMap,
+    P: Vectors<crate::units::Length> + ?Sized,
+    V: Vectors<Speed> + ?Sized,
+{
+    let n = positions.count();
+    if forces.len() < n || velocities.count() < n || (model.damped() && damp.len() < n) {
         return Err(Error::BufferTooSmall {
             buffer: Buffer::Particles,
             needed: n,
-            provided: forces.len().min(velocities.len()),
+            provided: forces.len().min(velocities.count()),
         });
     }
     check_state(model, velocities, wall)?;
@@ -181,11 +187,11 @@ pub fn accumulate_forces<C: ClassMap>(
             });
         }
         let (f, b) = if model.damped() {
-            forces_range::<C, true>(
+            forces_range::<C, P, V, true>(
                 model, classes, positions, velocities, wall, neighbors, range, forces, damp,
             )
         } else {
-            forces_range::<C, false>(
+            forces_range::<C, P, V, false>(
                 model, classes, positions, velocities, wall, neighbors, range, forces, damp,
             )
         }?;
@@ -199,13 +205,14 @@ pub fn accumulate_forces<C: ClassMap>(
 
 /// Refuses a state the kernels' bounds do not cover (an imported or corrupted state; a
 /// stepped one always passes): speeds beyond the limit, a wall beyond `±2^20 d_min`.
-fn check_state(
+fn check_state<V: Vectors<Speed> + ?Sized>(
     model: &Model,
-    velocities: &[[Speed; 3]],
+    velocities: &V,
     wall: &crate::state::TopWall,
 ) -> Result<(), Error> {
     let limit = model.speed_limit as u64;
-    for (i, v) in velocities.iter().enumerate() {
+    for i in 0..velocities.count() {
+        let v = velocities.at(i);
         if let Some(s) = v.iter().find(|s| s.to_bits().unsigned_abs() > limit) {
             return Err(blow_up(model, i, s.to_bits()));
         }
@@ -224,26 +231,31 @@ fn check_state(
 
 /// The kernel of [`accumulate_forces`], monomorphised with and without the dashpot.
 #[allow(clippy::too_many_arguments)]
-fn forces_range<C: ClassMap, const DAMPED: bool>(
+fn forces_range<C, P, V, const DAMPED: bool>(
     model: &Model,
     classes: &C,
-    pos: &[[crate::units::Length; 3]],
-    vel: &[[Speed; 3]],
+    pos: &P,
+    vel: &V,
     wall: &crate::state::TopWall,
     neighbors: &NeighborList<'_>,
     range: core::ops::Range<usize>,
     forces: &mut [[i64; 3]],
     damp: &mut [i64],
-) -> Result<(i64, i64), Error> {
+) -> Result<(i64, i64), Error>
+where
+    C: ClassMap,
+    P: Vectors<crate::units::Length> + ?Sized,
+    V: Vectors<Speed> + ?Sized,
+{
     let wall_z = wall.z.to_bits();
     let wall_v = wall.vz.to_bits();
     let (mut wall_f, mut wall_b) = (0i64, 0i64);
     for i in range {
         let ci = classes.class_of(i);
         let ri = model.radius[ci];
-        let xi = pos[i];
+        let xi = pos.at(i);
         let vi = if DAMPED {
-            vel[i].map(|v| v.to_bits())
+            vel.at(i).map(|v| v.to_bits())
         } else {
             [0; 3]
         };
@@ -252,7 +264,7 @@ fn forces_range<C: ClassMap, const DAMPED: bool>(
         for &j in neighbors.neighbors(i) {
             let j = j as usize;
             let cj = classes.class_of(j);
-            let d = separation(&xi, &pos[j], model.box_len);
+            let d = separation(&xi, &pos.at(j), model.box_len);
             let r2 = norm2(&d);
             if r2 >= model.contact2[ci][cj] {
                 continue;
@@ -265,7 +277,7 @@ fn forces_range<C: ClassMap, const DAMPED: bool>(
             }
             let mut f = delta << ELASTIC_SHIFT;
             if DAMPED {
-                let vj = vel[j];
+                let vj = vel.at(j);
                 // |v| <= speed limit < 2^61, so differences fit an i64 and each product is a
                 // single 64x64 multiply.
                 let mut dot = 0i128;

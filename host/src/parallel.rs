@@ -13,17 +13,20 @@
 //! 2. update: particles are split into equal chunks; each worker sums the force buffers of
 //!    all workers over its chunk, kicks and drifts the chunk into buffers of its own.
 //!
-//! The calling thread is worker 0; between steps it commits the chunks, moves the wall and
-//! rebuilds the neighbour list when needed. Integer addition is associative, so the sums, and
+//! The calling thread is worker 0; between steps it checks for errors, moves the wall and
+//! rebuilds the neighbour list when needed, and then every worker writes its own chunk of the
+//! new state into the shared arrays ([`crate::shared_vectors`]), so the chunk stays in its
+//! core's cache. Integer addition is associative, so the sums, and
 //! everything after them, are the same bits for any number of threads. Workers live for one
 //! [`run`] call (spawning a thread costs ~0.4 ms here, more than a step of 3000 spheres) and
 //! meet at a spinning barrier (a sleeping one costs tens of microseconds per wake-up).
 
+use crate::shared_vectors::SharedVectors;
 use crate::spin_barrier::SpinBarrier;
 use polypack_core::error::Error;
 use polypack_core::{
     accumulate_forces, drift_particles, drift_wall, kick_velocities, kick_wall, ClassMap, Length,
-    Model, NeighborList, Speed, StepReport, TopWall,
+    Model, NeighborList, Speed, StepReport, TopWall, Vectors,
 };
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -116,10 +119,11 @@ pub struct Parts<'s, 'l> {
     pub scratch: &'s mut [Scratch],
 }
 
-/// The state as the workers see it; written by worker 0 only while the others wait.
+/// The state as the workers see it. The particles' arrays are written chunk by chunk, each by
+/// its worker, in the store phase; the rest by worker 0 only while the others wait.
 struct Shared<'s, 'l> {
-    positions: &'s mut [[Length; 3]],
-    velocities: &'s mut [[Speed; 3]],
+    positions: SharedVectors<Length>,
+    velocities: SharedVectors<Speed>,
     wall: &'s mut TopWall,
     neighbors: &'s mut NeighborList<'l>,
     /// The force blocks of this step.
@@ -187,7 +191,7 @@ fn force_phase<C: ClassMap>(
     segments: &[Segment],
     t: usize,
 ) -> Result<(), (usize, Error)> {
-    let np = sh.positions.len();
+    let np = sh.positions.count();
     let mut s = sums.write().map_err(|_| (0, WORKER_PANICKED))?;
     let s = &mut *s;
     s.forces.clear();
@@ -199,8 +203,8 @@ fn force_phase<C: ClassMap>(
     s.wall = accumulate_forces(
         model,
         classes,
-        sh.positions,
-        sh.velocities,
+        &sh.positions,
+        &sh.velocities,
         sh.wall,
         sh.neighbors,
         || loop {
@@ -254,19 +258,16 @@ fn update_phase<C: ClassMap>(
             }
         }
     }
+    sh.velocities.load(chunk.clone(), &mut u.velocities);
+    sh.positions.load(chunk.clone(), &mut u.positions);
     kick_velocities(
         model,
         classes,
         chunk.start,
         &mut u.new_v,
         &u.damp,
-        &sh.velocities[chunk.clone()],
+        &u.velocities,
     )?;
-    u.velocities.clear();
-    u.velocities
-        .extend_from_slice(&sh.velocities[chunk.clone()]);
-    u.positions.clear();
-    u.positions.extend_from_slice(&sh.positions[chunk.clone()]);
     u.moved = drift_particles(
         model,
         &u.new_v,
@@ -277,12 +278,13 @@ fn update_phase<C: ClassMap>(
     Ok(())
 }
 
-/// Worker 0's part between steps: commits the chunks, kicks and moves the wall.
-fn commit(
+/// Worker 0's part between steps, before the store phase: kicks and moves the wall and marks
+/// the list for a rebuild if a particle moved far. Everything fallible comes first, so an
+/// error leaves the state of the last step.
+fn finish_step(
     model: &Model,
     sh: &mut Shared<'_, '_>,
     scratch: &[Scratch],
-    chunks: &[Range<usize>],
 ) -> Result<StepReport, Error> {
     let (mut wall_f, mut wall_b) = (0i64, 0i64);
     for sc in scratch {
@@ -294,14 +296,10 @@ fn commit(
             .checked_add(s.wall.1)
             .ok_or(sum_overflow("wall damping", usize::MAX))?;
     }
-    // Everything fallible comes before the first write, so an error leaves the last step.
     let vw = kick_wall(model, sh.wall, wall_f, wall_b)?;
     let mut moved = false;
-    for (sc, chunk) in scratch.iter().zip(chunks) {
-        let u = sc.update.lock().map_err(|_| WORKER_PANICKED)?;
-        sh.velocities[chunk.clone()].copy_from_slice(&u.velocities);
-        sh.positions[chunk.clone()].copy_from_slice(&u.positions);
-        moved |= u.moved;
+    for sc in scratch {
+        moved |= sc.update.lock().map_err(|_| WORKER_PANICKED)?.moved;
     }
     if moved {
         sh.neighbors.invalidate();
@@ -311,6 +309,14 @@ fn commit(
         rebuilt: false,
         wall_contact_force: wall_f,
     })
+}
+
+/// The store phase of worker `t`: its chunk's new state into the shared arrays.
+fn store_chunk(sh: &Shared<'_, '_>, scratch: &Scratch, chunk: &Range<usize>) {
+    if let Ok(u) = scratch.update.lock() {
+        sh.positions.store(chunk.start, &u.positions);
+        sh.velocities.store(chunk.start, &u.velocities);
+    }
 }
 
 /// Records a worker's error in its own slot, keeping the smallest key.
@@ -355,8 +361,8 @@ pub fn run<C: ClassMap + Sync>(
     let np = parts.positions.len();
     let chunks = chunks(np, threads);
     let shared = RwLock::new(Shared {
-        positions: &mut *parts.positions,
-        velocities: &mut *parts.velocities,
+        positions: SharedVectors::new(parts.positions),
+        velocities: SharedVectors::new(parts.velocities),
         wall: &mut *parts.wall,
         neighbors: &mut *parts.neighbors,
         blocks: Vec::new(),
@@ -365,15 +371,18 @@ pub fn run<C: ClassMap + Sync>(
     let scratch: &[Scratch] = parts.scratch;
     let barrier = SpinBarrier::new(threads);
     let stop = AtomicBool::new(false);
+    // Set by worker 0 before the store phase: the step succeeded, write it.
+    let store = AtomicBool::new(false);
     let failures: Vec<Failure> = (0..threads).map(|_| Mutex::new(None)).collect();
     // Update errors rank after every force block, in chunk (particle) order.
     let update_key = |t: usize| usize::MAX / 2 + t;
-    thread::scope(|s| {
+    let outcome = thread::scope(|s| {
         for t in 1..threads {
-            let (shared, barrier, stop, failure, chunk, segments) = (
+            let (shared, barrier, stop, store, failure, chunk, segments) = (
                 &shared,
                 &barrier,
                 &stop,
+                &store,
                 &failures[t],
                 chunks[t].clone(),
                 &segments,
@@ -396,6 +405,13 @@ pub fn run<C: ClassMap + Sync>(
                 let r = r.map_err(|e| (update_key(t), e));
                 record(failure, r);
                 barrier.wait(); // all chunks are updated
+                barrier.wait(); // worker 0 has checked the step and moved the wall
+                if store.load(Ordering::Acquire) {
+                    if let Ok(sh) = shared.read() {
+                        store_chunk(&sh, &scratch[t], &chunk);
+                    }
+                }
+                barrier.wait(); // the new state is stored
             });
         }
         let mut done = 0u64;
@@ -405,7 +421,7 @@ pub fn run<C: ClassMap + Sync>(
                 let rebuilt = {
                     let mut sh = shared.write().map_err(|_| WORKER_PANICKED)?;
                     let sh = &mut *sh;
-                    let rebuilt = sh.neighbors.ensure(model, classes, sh.positions)?;
+                    let rebuilt = sh.neighbors.ensure(model, classes, &sh.positions)?;
                     sh.blocks =
                         force_ranges(sh.neighbors.offsets(), np, threads * BLOCKS_PER_WORKER);
                     for (t, seg) in segments.iter().enumerate() {
@@ -429,12 +445,22 @@ pub fn run<C: ClassMap + Sync>(
                 let r = r.map_err(|e| (update_key(0), e));
                 record(&failures[0], r);
                 barrier.wait();
-                if let Some(e) = first_failure(&failures) {
-                    return Err(e);
+                let report = match first_failure(&failures) {
+                    Some(e) => Err(e),
+                    None => match shared.write() {
+                        Ok(mut sh) => finish_step(model, &mut sh, scratch),
+                        Err(_) => Err(WORKER_PANICKED),
+                    },
+                };
+                store.store(report.is_ok(), Ordering::Release);
+                barrier.wait();
+                if report.is_ok() {
+                    if let Ok(sh) = shared.read() {
+                        store_chunk(&sh, &scratch[0], &chunks[0]);
+                    }
                 }
-                let mut sh = shared.write().map_err(|_| WORKER_PANICKED)?;
-                let report = commit(model, &mut sh, scratch, &chunks)?;
-                Ok(StepReport { rebuilt, ..report })
+                barrier.wait();
+                report.map(|r| StepReport { rebuilt, ..r })
             })();
             match outcome {
                 Ok(r) => {
@@ -450,7 +476,12 @@ pub fn run<C: ClassMap + Sync>(
         stop.store(true, Ordering::Release);
         barrier.wait();
         (done, last)
-    })
+    });
+    if let Ok(sh) = shared.into_inner() {
+        sh.positions.copy_to(parts.positions);
+        sh.velocities.copy_to(parts.velocities);
+    }
+    outcome
 }
 
 #[cfg(test)]

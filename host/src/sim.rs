@@ -463,7 +463,7 @@ impl Simulation {
                 },
                 self.list_state,
             );
-            let built = neighbors.ensure(&self.model, classes, &self.positions);
+            let built = neighbors.ensure(&self.model, classes, &self.positions[..]);
             self.list_state = neighbors.state();
             match built {
                 Ok(_) => {}

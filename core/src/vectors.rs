@@ -1,0 +1,23 @@
+//! Read access to per-particle 3-vectors (positions, velocities). The kernels read through
+//! [`Vectors`] so that a caller can keep the state in storage of its own: the host's threads
+//! share it through relaxed atomics, which read and write as plain moves, so that each thread
+//! writes its own part of the state in place.
+
+/// Per-particle 3-vectors that the kernels read.
+pub trait Vectors<T> {
+    /// Number of particles.
+    fn count(&self) -> usize;
+    /// The vector of particle `i`; panics when `i` is out of range, as slice indexing does.
+    fn at(&self, i: usize) -> [T; 3];
+}
+
+impl<T: Copy> Vectors<T> for [[T; 3]] {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.len()
+    }
+    #[inline(always)]
+    fn at(&self, i: usize) -> [T; 3] {
+        self[i]
+    }
+}
