@@ -1,0 +1,32 @@
+//! How the top wall's contact force compares with the load on a saved packing, as it steps on:
+//! `cargo run --release -p polypack-host --example wall_probe -- results/paper/alpha-2-seed-1 20`
+//! (packing directory, rounds of 1000 steps). Per round: the elastic contact force on the top
+//! wall over the applied load, the wall's speed, Φ and KE / (σ V).
+
+use polypack_host::protocol::ke_ratio;
+use polypack_host::sweep::load_packing;
+
+fn main() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [dir, rounds] = args.as_slice() else {
+        return Err("usage: wall_probe DIR ROUNDS".into());
+    };
+    let rounds: u64 = rounds.parse().map_err(|e| format!("{rounds}: {e}"))?;
+    let (_, mut p) = load_packing(std::path::Path::new(dir)).map_err(|e| e.to_string())?;
+    let load = p.spec.wall_load.to_num::<f64>();
+    println!("step force/load wall_vz phi ke_ratio");
+    for _ in 0..=rounds {
+        let c = p.sim.census().map_err(|e| e.to_string())?;
+        let f = c.totals.top_force_bits as f64 / 2f64.powi(40);
+        println!(
+            "{} {:.5} {:.3e} {:.6} {:.2e}",
+            p.sim.steps,
+            f / load,
+            p.sim.wall.vz.to_num::<f64>(),
+            p.phi(),
+            ke_ratio(&p)
+        );
+        p.sim.run(1000).map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
