@@ -1,18 +1,27 @@
 //! How the top wall's contact force compares with the load on a saved packing, as it steps on:
 //! `cargo run --release -p polypack-host --example wall_probe -- results/paper/alpha-2-seed-1 20`
-//! (packing directory, rounds of 1000 steps). Per round: the elastic contact force on the top
-//! wall over the applied load, the wall's speed, Φ and KE / (σ V).
+//! (packing directory, rounds of 1000 steps, and optionally a background drag rate γ in 1/T,
+//! reduced units, to see whether it damps the wall's motion). Per round: the elastic contact
+//! force on the top wall over the applied load, the wall's speed, Φ and KE / (σ V).
 
 use polypack_host::protocol::ke_ratio;
 use polypack_host::sweep::load_packing;
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [dir, rounds] = args.as_slice() else {
-        return Err("usage: wall_probe DIR ROUNDS".into());
+    let (dir, rounds, drag) = match args.as_slice() {
+        [dir, rounds] => (dir, rounds, None),
+        [dir, rounds, drag] => (dir, rounds, Some(drag)),
+        _ => return Err("usage: wall_probe DIR ROUNDS [DRAG]".into()),
     };
     let rounds: u64 = rounds.parse().map_err(|e| format!("{rounds}: {e}"))?;
     let (_, mut p) = load_packing(std::path::Path::new(dir)).map_err(|e| e.to_string())?;
+    if let Some(drag) = drag {
+        let gamma: f64 = drag.parse().map_err(|e| format!("{drag}: {e}"))?;
+        p.spec.drag = polypack_core::Ratio::from_num(gamma);
+        p.sim.model = p.spec.model().map_err(|e| e.to_string())?;
+    }
+    eprintln!("dt = {} T", p.spec.dt);
     let load = p.spec.wall_load.to_num::<f64>();
     println!("step force/load wall_vz phi ke_ratio");
     for _ in 0..=rounds {
