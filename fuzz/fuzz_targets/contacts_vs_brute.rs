@@ -88,7 +88,7 @@ fuzz_target!(|s: Scene| -> Corpus {
     }
     let mut nl = bufs.list();
     let cm = PerParticle(&classes);
-    match nl.build(&model, &cm, &pos) {
+    match nl.build(&model, &cm, &pos[..]) {
         Ok(()) => {}
         // The harness caps the grid (see `ListBuffers::new`): a finer grid must be refused.
         Err(e) if is_capped_grid(&e) => return Corpus::Keep,

@@ -80,7 +80,7 @@ fuzz_target!(|m: Moves| -> Corpus {
     let to_speed = |v: i16| (i64::from(v) << 36).clamp(-(1 << 51), 1 << 51);
     let half_skin = (Length::from_num(skin).to_bits() / 2) as i128;
     for step in m.moves.iter().chain(std::iter::once(&Vec::new())) {
-        let rebuilt = match nl.ensure(&model, &cm, &pos) {
+        let rebuilt = match nl.ensure(&model, &cm, &pos[..]) {
             Ok(r) => r,
             Err(e) if is_capped_grid(&e) => return Corpus::Keep,
             Err(e) => panic!("ensure: {e:?}"),
