@@ -2,6 +2,7 @@
 //! tests check the order is invisible: against the core stepping the same packing in
 //! placement order on buffers of its own, and against a brute-force contact census.
 
+use crate::support::to_f;
 use polypack_core::error::Buffer;
 use polypack_core::hash::state_hash;
 use polypack_core::{
@@ -96,12 +97,7 @@ fn the_census_after_sorted_steps_names_particles_by_id() {
     let census = p.sim.census().expect("census");
     // Brute force over all pairs in placement order, minimum image in x and y, f64.
     let side = p.spec.side.to_num::<f64>();
-    let pos: Vec<[f64; 3]> = p
-        .sim
-        .positions
-        .iter()
-        .map(|x| x.map(|c| c.to_num::<f64>()))
-        .collect();
+    let pos: Vec<[f64; 3]> = p.sim.positions.iter().map(to_f).collect();
     let radius = |i: usize| p.sim.model.radius(p.sim.class_of(i)).to_num::<f64>();
     let (mut want, mut hair) = (BTreeSet::new(), BTreeSet::new());
     for i in 0..pos.len() {

@@ -66,19 +66,21 @@ impl<T: RawBits> SharedVectors<T> {
     /// Reads the particles of `range` into `out` (cleared first).
     pub fn load(&self, range: std::ops::Range<usize>, out: &mut Vec<[T; 3]>) {
         out.clear();
-        out.extend(
-            self.items[range]
-                .iter()
-                .map(|a| [0, 1, 2].map(|k| T::from_raw(a[k].load(Ordering::Relaxed)))),
-        );
+        out.extend(self.items[range].iter().map(read));
     }
 
     /// Copies everything back into `out` (as long as `self`).
     pub fn copy_to(&self, out: &mut [[T; 3]]) {
         for (x, a) in out.iter_mut().zip(&self.items) {
-            *x = [0, 1, 2].map(|k| T::from_raw(a[k].load(Ordering::Relaxed)));
+            *x = read(a);
         }
     }
+}
+
+/// One particle's vector.
+#[inline(always)]
+fn read<T: RawBits>(a: &[AtomicI64; 3]) -> [T; 3] {
+    [0, 1, 2].map(|k| T::from_raw(a[k].load(Ordering::Relaxed)))
 }
 
 impl<T: RawBits> Vectors<T> for SharedVectors<T> {
@@ -88,8 +90,7 @@ impl<T: RawBits> Vectors<T> for SharedVectors<T> {
     }
     #[inline(always)]
     fn at(&self, i: usize) -> [T; 3] {
-        let a = &self.items[i];
-        [0, 1, 2].map(|k| T::from_raw(a[k].load(Ordering::Relaxed)))
+        read(&self.items[i])
     }
 }
 

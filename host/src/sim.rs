@@ -175,7 +175,7 @@ impl Simulation {
 
     /// Runs up to `n` steps, stopping at the first error. Returns the last report.
     pub fn run(&mut self, n: u64) -> Result<StepReport, Error> {
-        self.enter_storage_order();
+        self.reorder(Direction::Gather);
         let mut report = Ok(StepReport::default());
         let mut done = 0;
         while done < n {
@@ -189,7 +189,7 @@ impl Simulation {
             }
             done += k;
         }
-        self.leave_storage_order();
+        self.reorder(Direction::Scatter);
         match report {
             Ok(r) => Ok(r),
             Err(e) => Err(self.error_in_id_order(e)),
@@ -228,20 +228,12 @@ impl Simulation {
         replay.err().unwrap_or(by_id)
     }
 
-    /// Puts the particles into storage order.
-    fn enter_storage_order(&mut self) {
+    /// Puts the particles into storage order (`Gather`) or back into their own order
+    /// (`Scatter`).
+    fn reorder(&mut self, direction: Direction) {
         if !self.order.is_empty() {
             let order = std::mem::take(&mut self.order);
-            self.permute(&order, Direction::Gather);
-            self.order = order;
-        }
-    }
-
-    /// Puts the particles back into their own order.
-    fn leave_storage_order(&mut self) {
-        if !self.order.is_empty() {
-            let order = std::mem::take(&mut self.order);
-            self.permute(&order, Direction::Scatter);
+            self.permute(&order, direction);
             self.order = order;
         }
     }
@@ -401,7 +393,7 @@ impl Simulation {
     /// Contact census of the current configuration, by particle id; contacts sorted by
     /// particle, then partner.
     pub fn census(&mut self) -> Result<Census, Error> {
-        self.enter_storage_order();
+        self.reorder(Direction::Gather);
         let classes = std::mem::take(&mut self.classes);
         let r = if classes.is_empty() {
             self.census_with(&Uniform)
@@ -409,7 +401,7 @@ impl Simulation {
             self.census_with(&PerParticle(&classes))
         };
         self.classes = classes;
-        self.leave_storage_order();
+        self.reorder(Direction::Scatter);
         let mut census = r.map_err(|e| self.error_by_id(e))?;
         if !self.order.is_empty() {
             let mut scratch = vec![0u16; self.len()];

@@ -1,5 +1,5 @@
-//! The order particles are stored in while they step: sorted along a grid (z, then y, then
-//! x), so that a particle's partners lie near it in memory, as LAMMPS's `atom_modify sort`
+//! The order particles are stored in while they step: sorted along a Z-order (Morton) curve
+//! of grid cells, so that a particle's partners lie near it in memory, as LAMMPS's `atom_modify sort`
 //! does. In placement order a partner sits at a random place of the arrays, and in a large
 //! packing nearly every partner load misses the cache.
 //!
