@@ -219,6 +219,67 @@ fn interrupted_packing_resumes_from_its_checkpoint_to_the_same_bits() {
     let _ = fs::remove_dir_all(&cut);
 }
 
+/// A packing finished by a protocol without the settle phase (as every packing before it
+/// was), rerun with it, settles from its final checkpoint and ends in the bits of a run that
+/// settled in one go; its stale result row is replaced.
+#[test]
+fn a_packing_compacted_without_settling_settles_on_to_the_bits_of_one_run() {
+    let whole = tmp("settle-whole");
+    let parts = tmp("settle-parts");
+    let run = |out: &Path, extra: &[&str]| {
+        let mut a = vec!["run", "--alpha", "1", "--out", out.to_str().unwrap()];
+        a.extend_from_slice(SMALL);
+        a.extend_from_slice(extra);
+        host(&a)
+    };
+    let hash = |o: &str| {
+        o.lines()
+            .nth(1)
+            .unwrap()
+            .rsplit(',')
+            .next()
+            .unwrap()
+            .to_string()
+    };
+    let steps = |o: &str| {
+        o.lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .nth(15)
+            .unwrap()
+            .to_string()
+    };
+    let full = run(&whole, &[]);
+    assert_eq!(full.code, 0, "{}", full.stderr);
+    let compacted = run(&parts, &["--settle-drag", "0", "--wall-tol", "0"]);
+    assert_eq!(compacted.code, 0, "{}", compacted.stderr);
+    assert!(
+        steps(&compacted.stdout).parse::<u64>().unwrap()
+            < steps(&full.stdout).parse::<u64>().unwrap(),
+        "the settle phase adds steps: {} against {}",
+        compacted.stdout,
+        full.stdout
+    );
+    // As an older polypack wrote it: without the settle keys.
+    let cfg = parts.join("alpha-1/config.toml");
+    let old: String = fs::read_to_string(&cfg)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with("settle_drag") && !l.starts_with("wall_tol"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    fs::write(&cfg, old).unwrap();
+    let settled = run(&parts, &[]);
+    assert_eq!(settled.code, 0, "{}", settled.stderr);
+    assert_eq!(hash(&settled.stdout), hash(&full.stdout), "state hash");
+    assert_eq!(steps(&settled.stdout), steps(&full.stdout), "steps");
+    let row = fs::read_to_string(parts.join("alpha-1/result.csv")).unwrap();
+    assert!(row.contains(&hash(&full.stdout)), "{row}");
+    let _ = fs::remove_dir_all(&whole);
+    let _ = fs::remove_dir_all(&parts);
+}
+
 #[test]
 fn bad_input_is_refused_with_exit_code_2_and_writes_nothing() {
     let out = tmp("bad");

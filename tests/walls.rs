@@ -2,7 +2,7 @@
 
 use crate::support::Scene;
 use polypack_host::packing::{setup, Numerics};
-use polypack_host::protocol::{compact, StopCriterion, Watch};
+use polypack_host::protocol::{compact, Phase, StopCriterion, Watch};
 use polypack_host::scene::Physics;
 
 /// One sphere between the walls, the top wall under load F: at rest both overlaps are F/k.
@@ -31,8 +31,9 @@ fn sphere_pressed_by_the_top_wall_settles_at_f_over_k() {
     }
 }
 
-/// A small packing compacted by the protocol: the elastic forces of the particles on the top
-/// wall balance σ L_x L_y to 0.1 %.
+/// A small packing compacted and settled by the protocol: the elastic forces of the
+/// particles on the top wall, summed here in floating point from the positions (k_n = 1 in
+/// reduced units), balance σ L_x L_y to 0.1 %, and the run's own wall balance is that sum.
 #[test]
 fn compacted_column_balances_the_applied_stress() {
     let num = Numerics {
@@ -44,21 +45,41 @@ fn compacted_column_balances_the_applied_stress() {
         net_tol: 0.01,
         ..StopCriterion::default()
     };
+    let mut watch = Watch::default();
     compact(
         &mut p,
         &stop,
-        &mut Watch::default(),
+        &mut watch,
         0,
         &mut |_, _| Ok(()),
         &mut |_| {},
     )
     .expect("compacts");
-    let census = p.sim.census().expect("census");
-    let force = census.totals.top_force_bits as f64 / 2f64.powi(40);
+    assert_eq!(watch.phase, Phase::Settle, "the default protocol settles");
+    let top = p.sim.wall.z.to_num::<f64>();
+    let force: f64 = p
+        .sim
+        .positions
+        .iter()
+        .enumerate()
+        .map(|(i, x)| {
+            // One class leaves the class array empty.
+            let c = p.sim.classes.get(i).copied().unwrap_or(0);
+            let r = p.reduced.diameters[usize::from(c)] / 2.0;
+            (x[2].to_num::<f64>() + r - top).max(0.0)
+        })
+        .sum();
     let load = p.reduced.stress * p.box_len[0] * p.box_len[1];
     assert!(
         (force / load - 1.0).abs() < 1e-3,
         "wall force / load = {}",
+        force / load
+    );
+    let census = p.sim.census().expect("census");
+    let own = p.wall_balance(&census.totals);
+    assert!(
+        (own - force / load).abs() < 1e-9,
+        "wall balance {own} against the sum {}",
         force / load
     );
 }

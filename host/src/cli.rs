@@ -210,6 +210,15 @@ pub struct Common {
     /// Give up (exit code 1) after this many steps.
     #[arg(long, default_value_t = StopCriterion::default().max_steps)]
     pub max_steps: u64,
+    /// Once those tests pass, settle: set the background drag to this (gamma times the
+    /// smallest-pair contact time, like --drag; 0 = keep it) ...
+    #[arg(long, default_value_t = StopCriterion::default().settle_drag)]
+    pub settle_drag: f64,
+    /// ... and stop when, with the tests above, the particles' force on the top wall is
+    /// within wall_tol of the load for --window checks (0 = no wall test; with
+    /// --settle-drag 0 too, no settle phase).
+    #[arg(long, default_value_t = StopCriterion::default().wall_tol)]
+    pub wall_tol: f64,
 }
 
 impl Common {
@@ -303,6 +312,8 @@ impl Common {
                 pc_tol: self.pc_tol,
                 window: self.window,
                 max_steps: self.max_steps,
+                settle_drag: self.settle_drag,
+                wall_tol: self.wall_tol,
             },
             init: None,
             init_fnv: 0,

@@ -46,6 +46,26 @@ impl Default for RunConfig {
 }
 
 impl RunConfig {
+    /// What a configuration record's missing keys are read as: today's defaults, except for
+    /// keys whose default changed what a run does when they were added. Those take the value
+    /// polypack ran with before them, so an old record still says what was run: before the
+    /// settle phase, runs stopped after the compaction.
+    pub fn record_base() -> RunConfig {
+        let mut c = RunConfig::default();
+        c.stop.settle_drag = 0.0;
+        c.stop.wall_tol = 0.0;
+        c
+    }
+
+    /// Whether `other` compacts exactly as this configuration does: the same but for the
+    /// settle phase. A checkpoint taken during the compaction of one is one of the other.
+    pub fn same_compaction(&self, other: &RunConfig) -> bool {
+        let mut a = self.clone();
+        a.stop.settle_drag = other.stop.settle_drag;
+        a.stop.wall_tol = other.stop.wall_tol;
+        a == *other
+    }
+
     /// The packing this configuration starts from: placed, not yet stepped (an `--init`
     /// file's state is loaded by the caller, which holds the file).
     pub fn setup(&self) -> Result<crate::packing::Packing, crate::scene::InputError> {
@@ -89,8 +109,8 @@ impl RunConfig {
         );
         let _ = writeln!(
             s,
-            "\n[stop]\ncheck_every = {}\nke_tol = {:?}\nphi_tol = {:?}\nnet_tol = {:?}\npc_tol = {:?}\nwindow = {}\nmax_steps = {}",
-            st.check_every, st.ke_tol, st.phi_tol, st.net_tol, st.pc_tol, st.window, st.max_steps
+            "\n[stop]\ncheck_every = {}\nke_tol = {:?}\nphi_tol = {:?}\nnet_tol = {:?}\npc_tol = {:?}\nwindow = {}\nmax_steps = {}\nsettle_drag = {:?}\nwall_tol = {:?}",
+            st.check_every, st.ke_tol, st.phi_tol, st.net_tol, st.pc_tol, st.window, st.max_steps, st.settle_drag, st.wall_tol
         );
         s
     }

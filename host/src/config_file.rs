@@ -67,6 +67,10 @@ const KEYS: &[(&str, &str, Kind, Setter)] = &[
     ("stop", "max_steps", Kind::Count, |c, v| {
         c.stop.max_steps = v as u64
     }),
+    ("stop", "settle_drag", Kind::Real, |c, v| {
+        c.stop.settle_drag = v
+    }),
+    ("stop", "wall_tol", Kind::Real, |c, v| c.stop.wall_tol = v),
 ];
 
 /// Which keys a file set, so the command line can tell what it gave explicitly.

@@ -176,6 +176,21 @@ impl Packing {
         self.particle_volume / (self.box_len[0] * self.box_len[1] * self.sim.wall.z.to_num::<f64>())
     }
 
+    /// Elastic force of the particles on the top wall (`totals` of a census of this
+    /// packing) over the applied load: 1 when the wall is at rest on the packing.
+    pub fn wall_balance(&self, totals: &polypack_core::ContactTotals) -> f64 {
+        let force = Force::from_bits(totals.top_force_bits).to_num::<f64>();
+        force / self.spec.wall_load.to_num::<f64>()
+    }
+
+    /// Sets the background drag to `drag` (γ times the smallest-pair contact time, as
+    /// [`Numerics::drag`]) from the next step on.
+    pub fn set_drag(&mut self, drag: f64) -> Result<(), polypack_core::Error> {
+        self.spec.drag = Ratio::saturating_from_num(drag / self.reduced.contact_time());
+        self.sim.model = self.spec.model()?;
+        Ok(())
+    }
+
     /// `σ V` with `V` the current cell volume (reduced energy units).
     pub fn stress_volume(&self) -> f64 {
         self.reduced.stress * self.box_len[0] * self.box_len[1] * self.sim.wall.z.to_num::<f64>()

@@ -1,5 +1,12 @@
 //! Compaction under constant stress until the packing is at rest and its structure stable,
-//! with checkpoints and progress lines.
+//! then a settle phase until the top wall carries the load, with checkpoints and progress
+//! lines.
+//!
+//! Why the settle phase: at N = 25,000 the top wall and the packing keep a slow, nearly
+//! undamped breathing mode (period ~1000 T) when the compaction tests already pass, and a run
+//! stopped there ends with the particles pushing on the wall with 0.7–1.3 times the load.
+//! A background drag switched on for the last stretch damps that mode without moving the rest
+//! points, and the wall-balance test makes sure it is gone.
 
 use crate::packing::Packing;
 use polypack_core::{Length, Speed};
@@ -7,6 +14,11 @@ use std::fmt;
 use std::time::Instant;
 
 /// When a packing counts as finished. Every field is a flag.
+///
+/// A run first compacts until the KE, ΔΦ and network tests pass for `window` checks in a
+/// row. If `settle_drag` or `wall_tol` is set, a settle phase follows: the drag is set to
+/// `settle_drag`, and the run stops when all four tests (the three and the wall balance) pass
+/// for `window` checks in a row. With both zero the run stops after the compaction phase.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StopCriterion {
     /// Steps between checks.
@@ -28,6 +40,12 @@ pub struct StopCriterion {
     pub window: u32,
     /// Give up (an error) after this many steps.
     pub max_steps: u64,
+    /// Background drag of the settle phase, `γ` times the smallest-pair contact time like
+    /// `--drag` (0 leaves the drag as it was).
+    pub settle_drag: f64,
+    /// Wall balance of the settle phase: the particles' elastic force on the top wall within
+    /// `wall_tol` of the load, as a fraction (0 = no wall test).
+    pub wall_tol: f64,
 }
 
 impl Default for StopCriterion {
@@ -40,6 +58,8 @@ impl Default for StopCriterion {
             pc_tol: 5e-3,
             window: 5,
             max_steps: 20_000_000,
+            settle_drag: 0.2,
+            wall_tol: 0.01,
         }
     }
 }
@@ -68,8 +88,37 @@ impl StopCriterion {
         if self.window == 0 {
             return bad("--window", "0".into(), "at least 1");
         }
+        if !(self.settle_drag.is_finite() && (0.0..=10.0).contains(&self.settle_drag)) {
+            return bad(
+                "--settle-drag",
+                self.settle_drag.to_string(),
+                "in [0, 10] (0 = keep the drag)",
+            );
+        }
+        if !(self.wall_tol.is_finite() && (0.0..1.0).contains(&self.wall_tol)) {
+            return bad(
+                "--wall-tol",
+                self.wall_tol.to_string(),
+                "in [0, 1) (0 = no wall test)",
+            );
+        }
         Ok(())
     }
+
+    /// Whether a settle phase follows the compaction.
+    pub fn settles(&self) -> bool {
+        self.settle_drag > 0.0 || self.wall_tol > 0.0
+    }
+}
+
+/// Where a run is in the protocol.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Phase {
+    /// Compacting under the load until the KE, ΔΦ and network tests pass.
+    #[default]
+    Compaction,
+    /// With the settle drag on, until the wall balance passes as well.
+    Settle,
 }
 
 /// The stop criterion's memory, saved in checkpoints so a resume decides exactly as an
@@ -82,6 +131,16 @@ pub struct Watch {
     pub prev_phi: f64,
     /// Contact number of each particle at the previous check.
     pub prev_counts: Vec<u16>,
+    /// The protocol phase.
+    pub phase: Phase,
+}
+
+impl Watch {
+    /// Whether the packing is finished under `stop`. A packing that finished the compaction
+    /// under a protocol without a settle phase is not, if `stop` has one: it goes on to settle.
+    pub fn finished(&self, stop: &StopCriterion) -> bool {
+        self.calm >= stop.window && (self.phase == Phase::Settle || !stop.settles())
+    }
 }
 
 /// One progress report.
@@ -103,8 +162,13 @@ pub struct Progress {
     pub pc_shift: f64,
     /// |ΔΦ| since the previous check.
     pub phi_change: f64,
-    /// Which of the three tests passed at this check: KE, ΔΦ, contact network.
-    pub passed: [bool; 3],
+    /// Elastic force on the top wall over the load.
+    pub wall_balance: f64,
+    /// The protocol phase.
+    pub phase: Phase,
+    /// Which of the four tests passed at this check: KE, ΔΦ, contact network, wall balance
+    /// (always passed in the compaction phase and without a wall test).
+    pub passed: [bool; 4],
     /// Passing checks in a row, and how many are needed.
     pub calm: (u32, u32),
     /// Steps per second of this run.
@@ -119,9 +183,13 @@ impl fmt::Display for Progress {
         let mark = |ok: bool| if ok { "ok" } else { "no" };
         write!(
             f,
-            "alpha {} seed {} step {} phi {:.5} KE/(sigma V) {:.2e} [{}] dphi {:.1e} [{}] contact changes {} P_c shift {:.1e} [{}] calm {}/{} {:.0} steps/s ETA <= {:.0} s",
+            "alpha {} seed {} {} step {} phi {:.5} KE/(sigma V) {:.2e} [{}] dphi {:.1e} [{}] contact changes {} P_c shift {:.1e} [{}] wall/load {:.4} [{}] calm {}/{} {:.0} steps/s ETA <= {:.0} s",
             self.alpha,
             self.seed,
+            match self.phase {
+                Phase::Compaction => "compacting",
+                Phase::Settle => "settling",
+            },
             self.step,
             self.phi,
             self.ke_ratio,
@@ -131,6 +199,8 @@ impl fmt::Display for Progress {
             self.changes,
             self.pc_shift,
             mark(self.passed[2]),
+            self.wall_balance,
+            mark(self.passed[3]),
             self.calm.0,
             self.calm.1,
             self.rate,
@@ -179,14 +249,29 @@ impl fmt::Display for RunError {
 
 impl std::error::Error for RunError {}
 
-/// Contact number (particle + wall contacts) of every particle.
-pub fn contact_numbers(p: &mut Packing) -> Result<Vec<u16>, polypack_core::Error> {
+/// Contact number (particle + wall contacts) of every particle, and the wall balance
+/// ([`Packing::wall_balance`]).
+pub fn contact_numbers(p: &mut Packing) -> Result<(Vec<u16>, f64), polypack_core::Error> {
     let c = p.sim.census()?;
-    Ok(c.pair_counts
+    let counts = c
+        .pair_counts
         .iter()
         .zip(&c.wall_counts)
         .map(|(a, b)| a + u16::from(*b))
-        .collect())
+        .collect();
+    Ok((counts, p.wall_balance(&c.totals)))
+}
+
+/// Switches the settle phase's drag on, if it has one.
+fn settle_drag(p: &mut Packing, stop: &StopCriterion) -> Result<(), RunError> {
+    if stop.settle_drag > 0.0 {
+        p.set_drag(stop.settle_drag)
+            .map_err(|error| RunError::Core {
+                step: p.sim.steps,
+                error,
+            })?;
+    }
+    Ok(())
 }
 
 /// `KE / (σ V)` of the current state.
@@ -210,9 +295,18 @@ pub fn compact(
     let mut checks = 0u64;
     // Contact changes at the latest check (the watch already holds its counts).
     let mut last_changes = 0u64;
-    if watch.calm >= stop.window {
+    if watch.finished(stop) {
         // Restored from the checkpoint of a finished packing: it is finished, not one check on.
         return Ok(());
+    }
+    if watch.calm >= stop.window {
+        // Compacted under a protocol without a settle phase: settle now, as a run of this
+        // protocol would have from here.
+        watch.phase = Phase::Settle;
+        watch.calm = 0;
+    }
+    if watch.phase == Phase::Settle {
+        settle_drag(p, stop)?;
     }
     loop {
         let step = p.sim.steps;
@@ -230,7 +324,7 @@ pub fn compact(
             error,
         })?;
         p.sim.remove_horizontal_drift();
-        let counts = contact_numbers(p).map_err(|error| RunError::Core {
+        let (counts, wall_balance) = contact_numbers(p).map_err(|error| RunError::Core {
             step: p.sim.steps,
             error,
         })?;
@@ -244,6 +338,9 @@ pub fn compact(
             ke < stop.ke_tol,
             phi_change < stop.phi_tol,
             (ch as f64) <= stop.net_tol * p.sim.len() as f64 || pc_shift <= stop.pc_tol,
+            watch.phase == Phase::Compaction
+                || stop.wall_tol == 0.0
+                || (wall_balance - 1.0).abs() <= stop.wall_tol,
         ];
         let ok = passed.iter().all(|&b| b);
         watch.calm = if ok { watch.calm + 1 } else { 0 };
@@ -261,13 +358,20 @@ pub fn compact(
             changes: ch,
             pc_shift,
             phi_change,
+            wall_balance,
+            phase: watch.phase,
             passed,
             calm: (watch.calm, stop.window),
             rate,
             eta_bound: (stop.max_steps - p.sim.steps) as f64 / rate.max(1e-9),
         });
-        if watch.calm >= stop.window {
+        if watch.finished(stop) {
             return Ok(());
+        }
+        if watch.calm >= stop.window {
+            watch.phase = Phase::Settle;
+            watch.calm = 0;
+            settle_drag(p, stop)?;
         }
         if checkpoint_every > 0 && checks % checkpoint_every == 0 {
             checkpoint(p, watch).map_err(RunError::Io)?;
@@ -305,7 +409,9 @@ pub fn distribution_shift(prev: &[u16], now: &[u16]) -> f64 {
     moved as f64 / (2.0 * now.len() as f64)
 }
 
-const MAGIC: &[u8; 8] = b"PPCK0001";
+const MAGIC: &[u8; 8] = b"PPCK0002";
+/// Checkpoints written before the settle phase existed: no phase field, all in compaction.
+const MAGIC_BEFORE_SETTLE: &[u8; 8] = b"PPCK0001";
 
 /// Serialises the dynamic state and the watch (the rest is rebuilt from the configuration).
 pub fn checkpoint_bytes(p: &Packing, w: &Watch) -> Vec<u8> {
@@ -319,6 +425,7 @@ pub fn checkpoint_bytes(p: &Packing, w: &Watch) -> Vec<u8> {
         p.sim.wall.vz.to_bits() as u64,
         u64::from(w.calm),
         w.prev_phi.to_bits(),
+        u64::from(w.phase == Phase::Settle),
     ] {
         b.extend_from_slice(&x.to_le_bytes());
     }
@@ -347,7 +454,9 @@ pub fn restore(p: &mut Packing, bytes: &[u8]) -> Result<Watch, String> {
         at += k;
         Ok(s)
     };
-    if take(8)? != MAGIC {
+    let magic = take(8)?;
+    let has_phase = magic == MAGIC;
+    if !has_phase && magic != MAGIC_BEFORE_SETTLE {
         return Err("not a polypack checkpoint (bad magic)".into());
     }
     let mut u = || -> Result<u64, String> {
@@ -367,6 +476,11 @@ pub fn restore(p: &mut Packing, bytes: &[u8]) -> Result<Watch, String> {
     let wv = u()? as i64;
     let calm = u()? as u32;
     let prev_phi = f64::from_bits(u()?);
+    let phase = match if has_phase { u()? } else { 0 } {
+        0 => Phase::Compaction,
+        1 => Phase::Settle,
+        other => return Err(format!("checkpoint phase {other} is not 0 or 1")),
+    };
     let mut read_i64 = || -> Result<i64, String> {
         Ok(i64::from_le_bytes(
             take(8)?.try_into().map_err(|_| "truncated")?,
@@ -405,12 +519,108 @@ pub fn restore(p: &mut Packing, bytes: &[u8]) -> Result<Watch, String> {
         calm,
         prev_phi,
         prev_counts,
+        phase,
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A compaction that passed its tests is finished only under a protocol without a
+    /// settle phase; a settle phase that passed is finished.
+    #[test]
+    fn a_compacted_packing_is_finished_only_without_a_settle_phase() {
+        let settles = StopCriterion::default();
+        let stops = StopCriterion {
+            settle_drag: 0.0,
+            wall_tol: 0.0,
+            ..settles
+        };
+        assert!(settles.settles() && !stops.settles());
+        let mut w = Watch {
+            calm: settles.window,
+            ..Watch::default()
+        };
+        assert!(w.finished(&stops));
+        assert!(!w.finished(&settles));
+        w.phase = Phase::Settle;
+        assert!(w.finished(&settles));
+        w.calm -= 1;
+        assert!(!w.finished(&settles) && !w.finished(&stops));
+    }
+
+    /// A checkpoint keeps the phase; one written before the settle phase existed (no phase
+    /// field, older magic) reads as compacting; an unknown phase is refused.
+    #[test]
+    fn checkpoints_keep_the_phase_and_read_the_older_format() {
+        let p = crate::packing::setup(
+            &crate::scene::Physics::default(),
+            1.0,
+            40,
+            1,
+            &crate::packing::Numerics::default(),
+        )
+        .expect("setup");
+        let w = Watch {
+            calm: 3,
+            prev_phi: 0.5,
+            prev_counts: vec![4, 6],
+            phase: Phase::Settle,
+        };
+        let bytes = checkpoint_bytes(&p, &w);
+        assert_eq!(restore(&mut p.clone(), &bytes), Ok(w.clone()));
+        // The phase is the seventh word after the magic.
+        let at = 8 + 6 * 8;
+        let mut old = MAGIC_BEFORE_SETTLE.to_vec();
+        old.extend_from_slice(&bytes[8..at]);
+        old.extend_from_slice(&bytes[at + 8..]);
+        let read = restore(&mut p.clone(), &old).expect("older format");
+        assert_eq!(read.phase, Phase::Compaction);
+        assert_eq!((read.calm, read.prev_counts), (3, vec![4, 6]));
+        let mut bad = bytes.clone();
+        bad[at] = 2;
+        let e = restore(&mut p.clone(), &bad).expect_err("phase 2");
+        assert!(e.contains("phase 2"), "{e}");
+    }
+
+    /// The settle flags refuse what they cannot mean, naming the flag.
+    #[test]
+    fn settle_flags_out_of_range_are_refused() {
+        for (stop, flag) in [
+            (
+                StopCriterion {
+                    settle_drag: -1.0,
+                    ..StopCriterion::default()
+                },
+                "--settle-drag = -1",
+            ),
+            (
+                StopCriterion {
+                    settle_drag: f64::NAN,
+                    ..StopCriterion::default()
+                },
+                "--settle-drag = NaN",
+            ),
+            (
+                StopCriterion {
+                    wall_tol: 1.0,
+                    ..StopCriterion::default()
+                },
+                "--wall-tol = 1",
+            ),
+            (
+                StopCriterion {
+                    wall_tol: -0.1,
+                    ..StopCriterion::default()
+                },
+                "--wall-tol = -0.1",
+            ),
+        ] {
+            let e = stop.validate().expect_err(flag);
+            assert!(e.0.contains(flag), "{} should name {flag}", e.0);
+        }
+    }
 
     /// Contacts that move between particles change the network but not its distribution.
     #[test]

@@ -109,8 +109,7 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
     let structure = analyse(&cell, &links, (BULK_MARGIN_DMAX * d_max).min(0.25 * height));
     let max_overlap = chains.iter().map(|c| c.overlap).fold(0.0, f64::max);
     let max_overlap_ratio = max_overlap / d_max;
-    let load = p.reduced.stress * p.box_len[0] * p.box_len[1];
-    let wall_force_ratio = census.totals.top_force_bits as f64 / 2f64.powi(40) / load;
+    let wall_force_ratio = p.wall_balance(&census.totals);
     let hash = state_hash(&p.sim.positions, &p.sim.velocities, &p.sim.wall);
     let sim_time = p.sim.steps as f64 * p.dt * p.reduced.time;
     let s = &structure;

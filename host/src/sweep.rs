@@ -6,7 +6,7 @@ use crate::atomic;
 use crate::config::RunConfig;
 use crate::packing::check_particles;
 use crate::progress::Reporter;
-use crate::protocol::{checkpoint_bytes, compact, restore, Watch};
+use crate::protocol::{checkpoint_bytes, compact, restore, Phase, Watch};
 use crate::report::{finish, SUMMARY_HEADER};
 use crate::scene::InputError;
 use std::fs;
@@ -196,16 +196,21 @@ impl Sweep {
         let result = dir.join("result.csv");
         let ckpt = dir.join("checkpoint.bin");
         let same_text = fs::read_to_string(&cfg_path).is_ok_and(|old| old == toml);
-        let same_job = same_text || same_config(&cfg_path, cfg);
+        let record = read_record(&cfg_path, cfg);
+        let same_job = same_text || record.as_ref() == Some(cfg);
+        // The same compaction with another settle phase (or none): its checkpoint is reused
+        // if it is still compacting, or finished the compaction without settling.
+        let same_compaction = !same_job && record.as_ref().is_some_and(|r| r.same_compaction(cfg));
         if same_job && !same_text {
             // Written by an older polypack with fewer keys (the missing ones at the defaults
             // it ran with): the same job; the record is brought up to date.
             atomic::write(&cfg_path, toml.as_bytes()).map_err(io)?;
         }
         if !same_job {
-            // A different (or no) job was here: start afresh.
-            for f in [&result, &ckpt] {
-                let _ = fs::remove_file(f);
+            // A different (or no) job was here: start afresh, or from its compaction.
+            let _ = fs::remove_file(&result);
+            if !same_compaction {
+                let _ = fs::remove_file(&ckpt);
             }
             atomic::write(&cfg_path, toml.as_bytes()).map_err(io)?;
         }
@@ -232,10 +237,20 @@ impl Sweep {
         }
         let mut watch = Watch::default();
         let mut wall_before = 0.0;
-        if same_job && ckpt.exists() {
+        if (same_job || same_compaction) && ckpt.exists() {
             let bytes = fs::read(&ckpt).map_err(io)?;
-            watch = restore(&mut p, &bytes)
+            let mut resumed = p.clone();
+            watch = restore(&mut resumed, &bytes)
                 .map_err(|e| SweepError::Run(format!("{}: {e}", ckpt.display())))?;
+            if same_compaction && watch.phase == Phase::Settle {
+                // Settled under other settings: only the compaction was the same, and its end
+                // is not kept. Start afresh.
+                watch = Watch::default();
+            } else {
+                p = resumed;
+            }
+        }
+        if p.sim.steps > 0 {
             wall_before = fs::read_to_string(dir.join("wall_time.txt"))
                 .ok()
                 .and_then(|s| s.trim().parse().ok())
@@ -256,7 +271,7 @@ impl Sweep {
         };
         let live = reporter.packing(cfg.stop.max_steps);
         let mut progress = |pr: &crate::protocol::Progress| live.update(pr);
-        let finished_before = watch.calm >= cfg.stop.window;
+        let finished_before = watch.finished(&cfg.stop);
         compact(
             &mut p,
             &cfg.stop,
@@ -316,24 +331,22 @@ pub fn write_tables(out: &Path, finished: &[(PathBuf, Vec<String>)]) -> Result<(
     Ok(())
 }
 
-/// Whether the configuration file at `path` describes the job `cfg` (read by the same rules as
-/// `--config`: a key it lacks takes its default).
-fn same_config(path: &Path, cfg: &RunConfig) -> bool {
-    let Ok(settings) = crate::config_file::read(path) else {
-        return false;
-    };
-    let mut old = RunConfig::default();
+/// The job recorded in the configuration file at `path` (a key it lacks is read as
+/// [`RunConfig::record_base`] has it), for comparing with `cfg`; `None` if there is none.
+fn read_record(path: &Path, cfg: &RunConfig) -> Option<RunConfig> {
+    let settings = crate::config_file::read(path).ok()?;
+    let mut old = RunConfig::record_base();
     settings.apply(&mut old);
     // The --init path is not recorded, only its file's hash.
     old.init = cfg.init.clone();
-    old == *cfg
+    Some(old)
 }
 
 /// The packing saved in a packing directory: its `config.toml` set up again and its
 /// `checkpoint.bin` restored (for exports, benchmarks and profiling of a finished state).
 pub fn load_packing(dir: &Path) -> Result<(RunConfig, crate::packing::Packing), InputError> {
     let settings = crate::config_file::read(&dir.join("config.toml"))?;
-    let mut cfg = RunConfig::default();
+    let mut cfg = RunConfig::record_base();
     settings.apply(&mut cfg);
     if cfg.init_fnv != 0 {
         // Its box and classes came from the --init file, which the directory does not hold.
@@ -374,21 +387,31 @@ mod tests {
         fs::create_dir_all(&dir).expect("temp dir");
         let path = dir.join("config.toml");
         let cfg = RunConfig::default();
-        let old: String = cfg
-            .to_toml()
-            .lines()
-            .filter(|l| !l.starts_with("gravity"))
-            .map(|l| format!("{l}\n"))
-            .collect();
+        let without = |key: &str| -> String {
+            cfg.to_toml()
+                .lines()
+                .filter(|l| !l.starts_with(key))
+                .map(|l| format!("{l}\n"))
+                .collect()
+        };
+        let old = without("gravity");
         assert_ne!(old, cfg.to_toml());
         fs::write(&path, &old).expect("write");
-        assert!(same_config(&path, &cfg));
+        assert_eq!(read_record(&path, &cfg).as_ref(), Some(&cfg));
         let mut other = cfg.clone();
         other.physics.gravity = 9.81;
-        assert!(!same_config(&path, &other));
+        assert_ne!(read_record(&path, &other).as_ref(), Some(&other));
         other = cfg.clone();
         other.stop.pc_tol = 1e-3;
-        assert!(!same_config(&path, &other));
+        assert_ne!(read_record(&path, &other).as_ref(), Some(&other));
+        // A record from before the settle phase ran without one: not today's job, but the
+        // same compaction.
+        fs::write(&path, without("settle_drag").replace("wall_tol", "#")).expect("write");
+        let record = read_record(&path, &cfg).expect("record");
+        assert_ne!(record, cfg);
+        assert_eq!((record.stop.settle_drag, record.stop.wall_tol), (0.0, 0.0));
+        assert!(record.same_compaction(&cfg));
+        assert!(!record.same_compaction(&other));
         fs::remove_dir_all(&dir).expect("clean up");
     }
 }
