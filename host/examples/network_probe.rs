@@ -5,7 +5,7 @@
 //! contacts with overlap above 1e-3, 1e-2 and 1e-1 of the mean overlap; the rattlers; and the
 //! P_c shift (the `--pc-tol` measure) over all particles and over the backbone.
 
-use polypack_core::{ContactPartner, Error};
+use polypack_core::Error;
 use polypack_host::analysis::{remove_rattlers, Link};
 use polypack_host::packing::Packing;
 use polypack_host::protocol::{changes, distribution_shift};
@@ -24,17 +24,7 @@ struct Counts {
 fn counts(p: &mut Packing) -> Result<Counts, Error> {
     let c = p.sim.census()?;
     let n = p.sim.len();
-    let links: Vec<Link> = c
-        .contacts
-        .iter()
-        .map(|k| Link {
-            i: k.i as usize,
-            j: match k.partner {
-                ContactPartner::Particle(j) => Some(j as usize),
-                _ => None,
-            },
-        })
-        .collect();
+    let links: Vec<Link> = c.contacts.iter().map(Link::from).collect();
     let all = (0..n)
         .map(|i| c.pair_counts[i] + u16::from(c.wall_counts[i]))
         .collect();

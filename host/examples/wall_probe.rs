@@ -2,8 +2,10 @@
 //! `cargo run --release -p polypack-host --example wall_probe -- results/paper/alpha-2-seed-1 20`
 //! (packing directory, rounds of 1000 steps, and optionally a background drag rate γ in 1/T,
 //! reduced units, to see whether it damps the wall's motion). Per round: the elastic contact
-//! force on the top wall over the applied load, the wall's speed, Φ and KE / (σ V).
+//! force on the top wall over the applied load, the wall's speed, Φ, KE / (σ V), Z_mech and
+//! the floating fraction.
 
+use polypack_host::analysis::{remove_rattlers, Link};
 use polypack_host::protocol::ke_ratio;
 use polypack_host::sweep::load_packing;
 
@@ -22,18 +24,31 @@ fn main() -> Result<(), String> {
         p.sim.model = p.spec.model().map_err(|e| e.to_string())?;
     }
     eprintln!("dt = {} T", p.spec.dt);
-    let load = p.spec.wall_load.to_num::<f64>();
-    println!("step force/load wall_vz phi ke_ratio");
+    println!("step force/load wall_vz phi ke_ratio z_mech floating");
     for _ in 0..=rounds {
         let c = p.sim.census().map_err(|e| e.to_string())?;
-        let f = c.totals.top_force_bits as f64 / 2f64.powi(40);
+        let n = p.sim.len();
+        let links: Vec<Link> = c.contacts.iter().map(Link::from).collect();
+        let (removed, kept) = remove_rattlers(n, &links);
+        let stable = removed.iter().filter(|r| !**r).count().max(1);
+        let z_mech = (0..n)
+            .filter(|&i| !removed[i])
+            .map(|i| kept[i])
+            .sum::<usize>() as f64
+            / stable as f64;
+        let floating = (0..n)
+            .filter(|&i| c.pair_counts[i] + u16::from(c.wall_counts[i]) == 0)
+            .count() as f64
+            / n as f64;
         println!(
-            "{} {:.5} {:.3e} {:.6} {:.2e}",
+            "{} {:.5} {:.3e} {:.6} {:.2e} {:.4} {:.5}",
             p.sim.steps,
-            f / load,
+            p.wall_balance(&c.totals),
             p.sim.wall.vz.to_num::<f64>(),
             p.phi(),
-            ke_ratio(&p)
+            ke_ratio(&p),
+            z_mech,
+            floating
         );
         p.sim.run(1000).map_err(|e| e.to_string())?;
     }

@@ -13,6 +13,18 @@ pub struct Link {
     pub j: Option<usize>,
 }
 
+impl From<&polypack_core::Contact> for Link {
+    fn from(c: &polypack_core::Contact) -> Link {
+        Link {
+            i: c.i as usize,
+            j: match c.partner {
+                polypack_core::ContactPartner::Particle(j) => Some(j as usize),
+                _ => None,
+            },
+        }
+    }
+}
+
 /// Fewest contacts of a mechanically stable frictionless sphere in 3D (d + 1).
 pub const STABLE_CONTACTS: usize = 4;
 

@@ -46,17 +46,6 @@ impl Default for RunConfig {
 }
 
 impl RunConfig {
-    /// What a configuration record's missing keys are read as: today's defaults, except for
-    /// keys whose default changed what a run does when they were added. Those take the value
-    /// polypack ran with before them, so an old record still says what was run: before the
-    /// settle phase, runs stopped after the compaction.
-    pub fn record_base() -> RunConfig {
-        let mut c = RunConfig::default();
-        c.stop.settle_drag = 0.0;
-        c.stop.wall_tol = 0.0;
-        c
-    }
-
     /// Whether `other` compacts exactly as this configuration does: the same but for the
     /// settle phase. A checkpoint taken during the compaction of one is one of the other.
     pub fn same_compaction(&self, other: &RunConfig) -> bool {

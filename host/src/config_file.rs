@@ -73,6 +73,13 @@ const KEYS: &[(&str, &str, Kind, Setter)] = &[
     ("stop", "wall_tol", Kind::Real, |c, v| c.stop.wall_tol = v),
 ];
 
+/// Keys added after polypack first wrote records, whose default changed what a run does, with
+/// the value polypack ran with before them. A record (a file with the `version` line polypack
+/// writes) that lacks one of them means that value, not today's default, so an old record
+/// still says what was run: before the settle phase, runs stopped after the compaction.
+const BEFORE_THE_KEY: &[(&str, &str, f64)] =
+    &[("stop", "settle_drag", 0.0), ("stop", "wall_tol", 0.0)];
+
 /// Which keys a file set, so the command line can tell what it gave explicitly.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct FileSettings {
@@ -113,6 +120,7 @@ pub fn parse(text: &str, file: &Path) -> Result<FileSettings, InputError> {
         |line: usize, msg: String| InputError(format!("{} line {line}: {msg}", file.display()));
     let mut section: &str = "";
     let mut out = FileSettings::default();
+    let mut record = false;
     for (k, raw) in text.lines().enumerate() {
         let line = k + 1;
         let content = raw.split('#').next().unwrap_or("").trim();
@@ -140,6 +148,7 @@ pub fn parse(text: &str, file: &Path) -> Result<FileSettings, InputError> {
         let (key, value) = (key.trim(), value.trim());
         if section.is_empty() && key == "version" {
             // Written for the record; any version's file is read by the same rules.
+            record = true;
             continue;
         }
         let Some(&(s, name, kind, _)) = KEYS.iter().find(|(s, n, ..)| *s == section && *n == key)
@@ -178,6 +187,13 @@ pub fn parse(text: &str, file: &Path) -> Result<FileSettings, InputError> {
         }
         out.entries.push((s, name, v));
     }
+    if record {
+        for &(s, k, v) in BEFORE_THE_KEY {
+            if !out.has(s, k) {
+                out.entries.push((s, k, v));
+            }
+        }
+    }
     Ok(out)
 }
 
@@ -209,6 +225,22 @@ mod tests {
         assert_eq!(back, c);
         // Every key but init_fnv, which is written only for an imported state.
         assert_eq!(f.entries.len(), KEYS.len() - 1);
+    }
+
+    /// A record written before the settle phase existed means a run without one; a
+    /// hand-written file that leaves the keys out means today's defaults.
+    #[test]
+    fn an_old_record_without_the_settle_keys_means_no_settle_phase() {
+        let text = "version = \"0.1.0\"\n[stop]\nwindow = 5\n";
+        let mut c = base();
+        parse(text, Path::new("old.toml")).expect("parse").apply(&mut c);
+        assert_eq!((c.stop.settle_drag, c.stop.wall_tol), (0.0, 0.0));
+        let mut h = base();
+        parse("[stop]\nwindow = 5\n", Path::new("mine.toml"))
+            .expect("parse")
+            .apply(&mut h);
+        assert_eq!(h, base());
+        assert!(h.stop.settles());
     }
 
     #[test]

@@ -167,8 +167,11 @@ pub struct Progress {
     /// The protocol phase.
     pub phase: Phase,
     /// Which of the four tests passed at this check: KE, ΔΦ, contact network, wall balance
-    /// (always passed in the compaction phase and without a wall test).
+    /// (always passed when it is not tested).
     pub passed: [bool; 4],
+    /// Whether the wall balance is tested at this check (in the settle phase, with a wall
+    /// test).
+    pub wall_tested: bool,
     /// Passing checks in a row, and how many are needed.
     pub calm: (u32, u32),
     /// Steps per second of this run.
@@ -200,7 +203,7 @@ impl fmt::Display for Progress {
             self.pc_shift,
             mark(self.passed[2]),
             self.wall_balance,
-            mark(self.passed[3]),
+            if self.wall_tested { mark(self.passed[3]) } else { "-" },
             self.calm.0,
             self.calm.1,
             self.rate,
@@ -334,13 +337,12 @@ pub fn compact(
         let pc_shift = distribution_shift(&watch.prev_counts, &counts);
         last_changes = ch;
         let phi_change = (phi - watch.prev_phi).abs();
+        let wall_tested = watch.phase == Phase::Settle && stop.wall_tol > 0.0;
         let passed = [
             ke < stop.ke_tol,
             phi_change < stop.phi_tol,
             (ch as f64) <= stop.net_tol * p.sim.len() as f64 || pc_shift <= stop.pc_tol,
-            watch.phase == Phase::Compaction
-                || stop.wall_tol == 0.0
-                || (wall_balance - 1.0).abs() <= stop.wall_tol,
+            !wall_tested || (wall_balance - 1.0).abs() <= stop.wall_tol,
         ];
         let ok = passed.iter().all(|&b| b);
         watch.calm = if ok { watch.calm + 1 } else { 0 };
@@ -361,6 +363,7 @@ pub fn compact(
             wall_balance,
             phase: watch.phase,
             passed,
+            wall_tested,
             calm: (watch.calm, stop.window),
             rate,
             eta_bound: (stop.max_steps - p.sim.steps) as f64 / rate.max(1e-9),

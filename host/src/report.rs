@@ -86,17 +86,7 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
             overlap: c.overlap.to_num::<f64>(),
         })
         .collect();
-    let links: Vec<Link> = chains
-        .iter()
-        .map(|c| Link {
-            i: c.i,
-            j: if let ContactPartner::Particle(j) = c.partner {
-                Some(j as usize)
-            } else {
-                None
-            },
-        })
-        .collect();
+    let links: Vec<Link> = census.contacts.iter().map(Link::from).collect();
     let d_max = p.reduced.diameters.iter().copied().fold(1.0, f64::max);
     let cell = Cell {
         z: &z,

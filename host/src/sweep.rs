@@ -331,11 +331,11 @@ pub fn write_tables(out: &Path, finished: &[(PathBuf, Vec<String>)]) -> Result<(
     Ok(())
 }
 
-/// The job recorded in the configuration file at `path` (a key it lacks is read as
-/// [`RunConfig::record_base`] has it), for comparing with `cfg`; `None` if there is none.
+/// The job recorded in the configuration file at `path` (read as `--config` reads it), for
+/// comparing with `cfg`; `None` if there is none.
 fn read_record(path: &Path, cfg: &RunConfig) -> Option<RunConfig> {
     let settings = crate::config_file::read(path).ok()?;
-    let mut old = RunConfig::record_base();
+    let mut old = RunConfig::default();
     settings.apply(&mut old);
     // The --init path is not recorded, only its file's hash.
     old.init = cfg.init.clone();
@@ -346,7 +346,7 @@ fn read_record(path: &Path, cfg: &RunConfig) -> Option<RunConfig> {
 /// `checkpoint.bin` restored (for exports, benchmarks and profiling of a finished state).
 pub fn load_packing(dir: &Path) -> Result<(RunConfig, crate::packing::Packing), InputError> {
     let settings = crate::config_file::read(&dir.join("config.toml"))?;
-    let mut cfg = RunConfig::record_base();
+    let mut cfg = RunConfig::default();
     settings.apply(&mut cfg);
     if cfg.init_fnv != 0 {
         // Its box and classes came from the --init file, which the directory does not hold.
