@@ -233,7 +233,9 @@ mod tests {
     fn an_old_record_without_the_settle_keys_means_no_settle_phase() {
         let text = "version = \"0.1.0\"\n[stop]\nwindow = 5\n";
         let mut c = base();
-        parse(text, Path::new("old.toml")).expect("parse").apply(&mut c);
+        parse(text, Path::new("old.toml"))
+            .expect("parse")
+            .apply(&mut c);
         assert_eq!((c.stop.settle_drag, c.stop.wall_tol), (0.0, 0.0));
         let mut h = base();
         parse("[stop]\nwindow = 5\n", Path::new("mine.toml"))
