@@ -298,6 +298,8 @@ fn bad_input_is_refused_with_exit_code_2_and_writes_nothing() {
             "--alpha end = \"x\" is not a number",
         ),
         (&["run", "--particles", "0"], "--particles = 0"),
+        (&["run", "--wall-tol", "2"], "--wall-tol = 2"),
+        (&["run", "--settle-drag", "-1"], "--settle-drag = -1"),
         (&["run", "--kn", "-1"], "--kn = -1"),
         (&["run", "--kn", "0"], "--kn = 0"),
         (&["run", "--density", "0"], "--density = 0"),
