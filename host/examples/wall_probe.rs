@@ -5,7 +5,7 @@
 //! force on the top wall over the applied load, the wall's speed, Φ, KE / (σ V), Z_mech and
 //! the floating fraction.
 
-use polypack_host::analysis::{remove_rattlers, Link};
+use polypack_host::analysis::{mean_stable_contacts, remove_rattlers, Link};
 use polypack_host::protocol::ke_ratio;
 use polypack_host::sweep::load_packing;
 
@@ -30,12 +30,7 @@ fn main() -> Result<(), String> {
         let n = p.sim.len();
         let links: Vec<Link> = c.contacts.iter().map(Link::from).collect();
         let (removed, kept) = remove_rattlers(n, &links);
-        let stable = removed.iter().filter(|r| !**r).count().max(1);
-        let z_mech = (0..n)
-            .filter(|&i| !removed[i])
-            .map(|i| kept[i])
-            .sum::<usize>() as f64
-            / stable as f64;
+        let z_mech = mean_stable_contacts(&removed, &kept);
         let floating = (0..n)
             .filter(|&i| c.pair_counts[i] + u16::from(c.wall_counts[i]) == 0)
             .count() as f64

@@ -25,6 +25,22 @@ impl From<&polypack_core::Contact> for Link {
     }
 }
 
+/// Mean contact number of the particles [`remove_rattlers`] kept (`removed`, `kept` as it
+/// returns them); 0 when it kept none.
+pub fn mean_stable_contacts(removed: &[bool], kept: &[usize]) -> f64 {
+    let stable = removed.iter().filter(|r| !**r).count();
+    if stable == 0 {
+        return 0.0;
+    }
+    let sum: usize = kept
+        .iter()
+        .zip(removed)
+        .filter(|(_, r)| !**r)
+        .map(|(c, _)| c)
+        .sum();
+    sum as f64 / stable as f64
+}
+
 /// Fewest contacts of a mechanically stable frictionless sphere in 3D (d + 1).
 pub const STABLE_CONTACTS: usize = 4;
 
@@ -152,15 +168,7 @@ pub fn analyse(cell: &Cell<'_>, links: &[Link], margin: f64) -> Structure {
     let c = contact_numbers(n, links);
     let (removed, c_stable) = remove_rattlers(n, links);
     let kept = removed.iter().filter(|r| !**r).count();
-    let z_mech = if kept > 0 {
-        (0..n)
-            .filter(|&i| !removed[i])
-            .map(|i| c_stable[i])
-            .sum::<usize>() as f64
-            / kept as f64
-    } else {
-        0.0
-    };
+    let z_mech = mean_stable_contacts(&removed, &c_stable);
     let inside: Vec<usize> = (0..n)
         .filter(|&i| cell.z[i] >= lo && cell.z[i] <= hi)
         .collect();

@@ -265,6 +265,17 @@ pub fn contact_numbers(p: &mut Packing) -> Result<(Vec<u16>, f64), polypack_core
     Ok((counts, p.wall_balance(&c.totals)))
 }
 
+/// Starts the settle phase: its checks count from zero, with its drag on.
+fn start_settling(
+    p: &mut Packing,
+    stop: &StopCriterion,
+    watch: &mut Watch,
+) -> Result<(), RunError> {
+    watch.phase = Phase::Settle;
+    watch.calm = 0;
+    settle_drag(p, stop)
+}
+
 /// Switches the settle phase's drag on, if it has one.
 fn settle_drag(p: &mut Packing, stop: &StopCriterion) -> Result<(), RunError> {
     if stop.settle_drag > 0.0 {
@@ -305,10 +316,9 @@ pub fn compact(
     if watch.calm >= stop.window {
         // Compacted under a protocol without a settle phase: settle now, as a run of this
         // protocol would have from here.
-        watch.phase = Phase::Settle;
-        watch.calm = 0;
-    }
-    if watch.phase == Phase::Settle {
+        start_settling(p, stop, watch)?;
+    } else if watch.phase == Phase::Settle {
+        // Restored in the middle of settling: the drag is not part of the checkpoint.
         settle_drag(p, stop)?;
     }
     loop {
@@ -372,9 +382,7 @@ pub fn compact(
             return Ok(());
         }
         if watch.calm >= stop.window {
-            watch.phase = Phase::Settle;
-            watch.calm = 0;
-            settle_drag(p, stop)?;
+            start_settling(p, stop, watch)?;
         }
         if checkpoint_every > 0 && checks % checkpoint_every == 0 {
             checkpoint(p, watch).map_err(RunError::Io)?;
