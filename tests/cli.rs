@@ -75,9 +75,40 @@ fn small_sweep_writes_the_output_contract_and_resumes() {
         ["alpha", "seed", "c", "count", "fraction"]
     );
     assert_eq!(
+        header(&out.join("connectivity_bulk.csv")),
+        ["alpha", "seed", "c", "count", "fraction"]
+    );
+    assert_eq!(
         header(&out.join("connectivity_by_size.csv")),
         ["alpha", "seed", "class", "d_r", "c", "count", "fraction"]
     );
+    // The bulk window holds some of the particles, not all.
+    let total = |name: &str| -> f64 {
+        let rows = polypack_host::sweep::read_rows(&out.join(name)).unwrap();
+        rows.iter().map(|r| r[3].parse::<f64>().unwrap()).sum()
+    };
+    let (whole, bulk) = (total("connectivity.csv"), total("connectivity_bulk.csv"));
+    assert_eq!(whole, 300.0);
+    assert!(bulk > 0.0 && bulk < whole, "{bulk} of {whole} in the bulk");
+    // One seed per α: the statistics are the values themselves, with sd 0.
+    assert_eq!(
+        header(&out.join("summary_stats.csv")),
+        ["alpha", "quantity", "seeds", "mean", "sd", "min", "max"]
+    );
+    let stats = polypack_host::sweep::read_rows(&out.join("summary_stats.csv")).unwrap();
+    let summary_rows = polypack_host::sweep::read_rows(&out.join("summary.csv")).unwrap();
+    let phi_col = summary.iter().position(|c| c == "phi").unwrap();
+    for (alpha, row) in ["1", "2"].iter().zip(&summary_rows) {
+        let phi = stats
+            .iter()
+            .find(|r| r[0] == *alpha && r[1] == "phi")
+            .unwrap_or_else(|| panic!("no phi row for alpha {alpha}"));
+        assert_eq!(phi[2], "1");
+        let mean: f64 = phi[3].parse().unwrap();
+        let want: f64 = row[phi_col].parse().unwrap();
+        assert!((mean - want).abs() < 1e-6, "{mean} against {want}");
+        assert_eq!(phi[4].parse::<f64>().unwrap(), 0.0);
+    }
     for a in ["alpha-1", "alpha-2"] {
         for f in [
             "particles.csv",
@@ -150,6 +181,19 @@ fn small_sweep_writes_the_output_contract_and_resumes() {
     assert!(fs::read(out.join("alpha-2/particles.csv")).unwrap() == particles);
     assert!(fs::read(out.join("alpha-2/contacts.csv")).unwrap() == contacts);
     assert!(out.join("alpha-2/snapshot.vtk").exists());
+    // A result row written by an older polypack (fewer columns) is analysed again from the
+    // final checkpoint: the same row as before.
+    let result = out.join("alpha-1/result.csv");
+    let full = fs::read_to_string(&result).unwrap();
+    let older: String = full
+        .lines()
+        .map(|l| l.rsplit_once(',').unwrap().0.to_string() + "\n")
+        .collect();
+    fs::write(&result, older).unwrap();
+    let fourth = host(&args);
+    assert_eq!(fourth.code, 0, "{}", fourth.stderr);
+    assert_eq!(fs::read_to_string(&result).unwrap(), full);
+    assert_eq!(fs::read_to_string(out.join("summary.csv")).unwrap(), rows);
     let _ = fs::remove_dir_all(&out);
 }
 
@@ -242,11 +286,18 @@ fn a_packing_compacted_without_settling_settles_on_to_the_bits_of_one_run() {
             .to_string()
     };
     let steps = |o: &str| {
+        let col = o
+            .lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .position(|c| c == "steps")
+            .unwrap();
         o.lines()
             .nth(1)
             .unwrap()
             .split(',')
-            .nth(15)
+            .nth(col)
             .unwrap()
             .to_string()
     };

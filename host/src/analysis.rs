@@ -110,6 +110,9 @@ pub struct Structure {
     pub z_mech: f64,
     /// Mean contact number of particles centred in the bulk window.
     pub z_bulk: f64,
+    /// Mean contact number of the mechanically stable particles centred in the bulk window
+    /// (their contacts in the stable network, partners outside the window included).
+    pub z_mech_bulk: f64,
     /// Fraction of particles removed as rattlers.
     pub rattler_fraction: f64,
     /// Fraction with no contact at all.
@@ -118,6 +121,9 @@ pub struct Structure {
     pub pc_counts: Vec<usize>,
     /// `[class][c]`: particles of a class with exactly `c` contacts.
     pub pdc_counts: Vec<Vec<usize>>,
+    /// `counts[c]` over the particles centred in the bulk window (contacts with partners
+    /// outside it count), as long as `pc_counts`.
+    pub pc_counts_bulk: Vec<usize>,
     /// Bulk window used.
     pub bulk_window: (f64, f64),
 }
@@ -125,11 +131,19 @@ pub struct Structure {
 impl Structure {
     /// Fraction of all particles with exactly `c` contacts.
     pub fn pc(&self, c: usize) -> f64 {
-        let n: usize = self.pc_counts.iter().sum();
-        self.pc_counts
-            .get(c)
-            .map_or(0.0, |&k| k as f64 / n.max(1) as f64)
+        fraction(&self.pc_counts, c)
     }
+
+    /// Fraction of the particles centred in the bulk window with exactly `c` contacts.
+    pub fn pc_bulk(&self, c: usize) -> f64 {
+        fraction(&self.pc_counts_bulk, c)
+    }
+}
+
+/// `counts[c]` over the sum of `counts` (0 for an empty histogram or `c` beyond it).
+fn fraction(counts: &[usize], c: usize) -> f64 {
+    let n: usize = counts.iter().sum();
+    counts.get(c).map_or(0.0, |&k| k as f64 / n.max(1) as f64)
 }
 
 /// Geometry the analysis needs: per-particle height, diameter and class, and the cell.
@@ -173,12 +187,21 @@ pub fn analyse(cell: &Cell<'_>, links: &[Link], margin: f64) -> Structure {
         .filter(|&i| cell.z[i] >= lo && cell.z[i] <= hi)
         .collect();
     let z_bulk = inside.iter().map(|&i| c[i]).sum::<usize>() as f64 / inside.len().max(1) as f64;
+    let mut removed_outside = removed.clone();
+    for (i, r) in removed_outside.iter_mut().enumerate() {
+        *r |= cell.z[i] < lo || cell.z[i] > hi;
+    }
+    let z_mech_bulk = mean_stable_contacts(&removed_outside, &c_stable);
     let cmax = c.iter().copied().max().unwrap_or(0).max(12);
     let mut pc_counts = vec![0; cmax + 1];
     let mut pdc_counts = vec![vec![0; cmax + 1]; cell.classes];
     for i in 0..n {
         pc_counts[c[i]] += 1;
         pdc_counts[cell.class[i]][c[i]] += 1;
+    }
+    let mut pc_counts_bulk = vec![0; cmax + 1];
+    for &i in &inside {
+        pc_counts_bulk[c[i]] += 1;
     }
     let nf = n.max(1) as f64;
     Structure {
@@ -187,10 +210,12 @@ pub fn analyse(cell: &Cell<'_>, links: &[Link], margin: f64) -> Structure {
         z: c.iter().sum::<usize>() as f64 / nf,
         z_mech,
         z_bulk,
+        z_mech_bulk,
         rattler_fraction: (n - kept) as f64 / nf,
         floating_fraction: c.iter().filter(|&&k| k == 0).count() as f64 / nf,
         pc_counts,
         pdc_counts,
+        pc_counts_bulk,
         bulk_window: (lo, hi),
     }
 }
@@ -205,6 +230,37 @@ mod tests {
         assert!((slab_volume(0.0, 1.0, -5.0, 5.0) - v).abs() < 1e-12);
         assert!((slab_volume(0.0, 1.0, 0.0, 5.0) - v / 2.0).abs() < 1e-12);
         assert_eq!(slab_volume(0.0, 1.0, 2.0, 5.0), 0.0);
+    }
+
+    /// Bulk statistics count the particles centred in the window, with all their contacts,
+    /// and the stable network as the whole cell's iterated removal leaves it (hand-counted).
+    #[test]
+    fn bulk_window_statistics_by_hand() {
+        // Centres: 0 and 5 next to the walls, 1..=4 inside [1, 9].
+        let z = [0.5, 5.0, 5.0, 5.0, 5.0, 9.5];
+        let d = [1.0; 6];
+        let class = [0; 6];
+        let cell = Cell {
+            z: &z,
+            diameter: &d,
+            class: &class,
+            classes: 1,
+            area: 4.0,
+            height: 10.0,
+        };
+        let wall = |i| Link { i, j: None };
+        let pair = |i, j| Link { i, j: Some(j) };
+        let mut links = vec![pair(1, 4), pair(2, 0), pair(2, 5)];
+        links.extend([0, 0, 0, 0, 1, 1, 1, 1, 4, 4, 4].map(wall));
+        // Contacts: 0:5, 1:5, 2:2, 3:0, 4:4, 5:1. Removal takes 5 and 2, which leaves 0 with 4:
+        // stable 0 (4), 1 (5), 4 (4).
+        let s = analyse(&cell, &links, 1.0);
+        assert_eq!(s.pc_counts_bulk[..6], [1, 0, 1, 0, 1, 1]);
+        assert_eq!(s.pc_bulk(0), 0.25);
+        assert_eq!(s.z_bulk, 11.0 / 4.0);
+        assert_eq!(s.z_mech, 13.0 / 3.0);
+        assert_eq!(s.z_mech_bulk, 4.5);
+        assert_eq!(s.pc_counts[..6], [1, 1, 1, 0, 1, 2]);
     }
 
     #[test]

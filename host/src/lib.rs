@@ -17,6 +17,7 @@ pub mod progress;
 pub mod protocol;
 pub mod report;
 pub mod scene;
+pub mod seed_stats;
 pub mod shared_vectors;
 pub mod sim;
 pub mod spec;

@@ -30,6 +30,13 @@ pub const SUMMARY_HEADER: &[&str] = &[
     "p_c5",
     "p_c6",
     "p_c7",
+    "z_mech_bulk",
+    "floating_fraction_bulk",
+    "p_c3_bulk",
+    "p_c4_bulk",
+    "p_c5_bulk",
+    "p_c6_bulk",
+    "p_c7_bulk",
     "steps",
     "sim_time_s",
     "wall_time_s",
@@ -39,6 +46,12 @@ pub const SUMMARY_HEADER: &[&str] = &[
     "bulk_hi",
     "state_hash",
 ];
+
+/// Header of `connectivity.csv` and `connectivity_bulk.csv`, per packing and per sweep.
+pub const CONNECTIVITY_HEADER: &[&str] = &["alpha", "seed", "c", "count", "fraction"];
+
+/// Header of `connectivity_by_size.csv`, per packing and per sweep.
+pub const BY_SIZE_HEADER: &[&str] = &["alpha", "seed", "class", "d_r", "c", "count", "fraction"];
 
 /// A contact with everything the outputs need.
 #[derive(Debug, Clone, Copy)]
@@ -119,6 +132,13 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
         format!("{:.5}", s.pc(5)),
         format!("{:.5}", s.pc(6)),
         format!("{:.5}", s.pc(7)),
+        format!("{:.4}", s.z_mech_bulk),
+        format!("{:.5}", s.pc_bulk(0)),
+        format!("{:.5}", s.pc_bulk(3)),
+        format!("{:.5}", s.pc_bulk(4)),
+        format!("{:.5}", s.pc_bulk(5)),
+        format!("{:.5}", s.pc_bulk(6)),
+        format!("{:.5}", s.pc_bulk(7)),
         p.sim.steps.to_string(),
         format!("{:.6e}", sim_time),
         format!("{:.2}", wall_seconds),
@@ -192,21 +212,26 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
         vtk(p, &diameter, &class, &chains, newtons).as_bytes(),
     )?;
 
-    let mut conn = Vec::new();
-    for (c, &k) in s.pc_counts.iter().enumerate() {
-        conn.push(vec![
-            format!("{}", p.alpha),
-            p.seed.to_string(),
-            c.to_string(),
-            k.to_string(),
-            format!("{:.6}", k as f64 / n as f64),
-        ]);
+    for (name, counts) in [
+        ("connectivity.csv", &s.pc_counts),
+        ("connectivity_bulk.csv", &s.pc_counts_bulk),
+    ] {
+        let total = counts.iter().sum::<usize>().max(1) as f64;
+        let rows: Vec<Vec<String>> = counts
+            .iter()
+            .enumerate()
+            .map(|(c, &k)| {
+                vec![
+                    format!("{}", p.alpha),
+                    p.seed.to_string(),
+                    c.to_string(),
+                    k.to_string(),
+                    format!("{:.6}", k as f64 / total),
+                ]
+            })
+            .collect();
+        atomic::write_csv(&dir.join(name), CONNECTIVITY_HEADER, &rows)?;
     }
-    atomic::write_csv(
-        &dir.join("connectivity.csv"),
-        &["alpha", "seed", "c", "count", "fraction"],
-        &conn,
-    )?;
     let mut by = Vec::new();
     for (cl, counts) in s.pdc_counts.iter().enumerate() {
         for (c, &k) in counts.iter().enumerate() {
@@ -221,11 +246,7 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
             ]);
         }
     }
-    atomic::write_csv(
-        &dir.join("connectivity_by_size.csv"),
-        &["alpha", "seed", "class", "d_r", "c", "count", "fraction"],
-        &by,
-    )?;
+    atomic::write_csv(&dir.join("connectivity_by_size.csv"), BY_SIZE_HEADER, &by)?;
     // Written last: its presence marks the packing as finished.
     atomic::write_csv(
         &dir.join("result.csv"),

@@ -7,7 +7,7 @@ use crate::config::RunConfig;
 use crate::packing::check_particles;
 use crate::progress::Reporter;
 use crate::protocol::{checkpoint_bytes, compact, restore, Phase, Watch};
-use crate::report::{finish, SUMMARY_HEADER};
+use crate::report::{finish, BY_SIZE_HEADER, CONNECTIVITY_HEADER, SUMMARY_HEADER};
 use crate::scene::InputError;
 use std::fs;
 use std::io;
@@ -216,9 +216,14 @@ impl Sweep {
         }
         // A finished packing is skipped, unless its bulky outputs (not committed) are gone:
         // then its final checkpoint is restored and they are written again, the same bits.
+        // A result written by an older polypack with other columns is analysed again too.
         if same_job && result.exists() && dir.join("particles.csv").exists() {
             let rows = read_rows(&result).map_err(io)?;
-            if let Some(r) = rows.into_iter().next() {
+            if let Some(r) = rows
+                .into_iter()
+                .next()
+                .filter(|r| r.len() == SUMMARY_HEADER.len())
+            {
                 reporter.note(&format!(
                     "alpha {} seed {}: finished earlier, skipped",
                     cfg.alpha, cfg.seed
@@ -302,30 +307,30 @@ impl Sweep {
 }
 
 /// Writes a sweep's tables into `out` from its finished packings (directory and summary row,
-/// in job order): `summary.csv`, and `connectivity.csv` and `connectivity_by_size.csv`
-/// gathered from the packing directories.
+/// in job order): `summary.csv`; `connectivity.csv`, `connectivity_bulk.csv` and
+/// `connectivity_by_size.csv` gathered from the packing directories; and `summary_stats.csv`,
+/// the per-α statistics over seeds of those tables.
 pub fn write_tables(out: &Path, finished: &[(PathBuf, Vec<String>)]) -> Result<(), SweepError> {
-    let mut conn = Vec::new();
-    let mut by_size = Vec::new();
-    for (dir, _) in finished {
-        let read =
-            |name: &str| read_rows(&dir.join(name)).map_err(|e| SweepError::Run(e.to_string()));
-        conn.extend(read("connectivity.csv")?);
-        by_size.extend(read("connectivity_by_size.csv")?);
-    }
-    let rows: Vec<&Vec<String>> = finished.iter().map(|(_, r)| r).collect();
     let io = |e: io::Error| SweepError::Run(format!("writing sweep tables: {e}"));
+    let rows: Vec<&Vec<String>> = finished.iter().map(|(_, r)| r).collect();
     atomic::write_csv(&out.join("summary.csv"), SUMMARY_HEADER, &rows).map_err(io)?;
+    for (name, header) in [
+        ("connectivity.csv", CONNECTIVITY_HEADER),
+        ("connectivity_bulk.csv", CONNECTIVITY_HEADER),
+        ("connectivity_by_size.csv", BY_SIZE_HEADER),
+    ] {
+        let mut gathered = Vec::new();
+        for (dir, _) in finished {
+            gathered
+                .extend(read_rows(&dir.join(name)).map_err(|e| SweepError::Run(e.to_string()))?);
+        }
+        atomic::write_csv(&out.join(name), header, &gathered).map_err(io)?;
+    }
+    let stats = crate::seed_stats::rows(out).map_err(|e| SweepError::Run(e.to_string()))?;
     atomic::write_csv(
-        &out.join("connectivity.csv"),
-        &["alpha", "seed", "c", "count", "fraction"],
-        &conn,
-    )
-    .map_err(io)?;
-    atomic::write_csv(
-        &out.join("connectivity_by_size.csv"),
-        &["alpha", "seed", "class", "d_r", "c", "count", "fraction"],
-        &by_size,
+        &out.join("summary_stats.csv"),
+        crate::seed_stats::STATS_HEADER,
+        &stats,
     )
     .map_err(io)?;
     Ok(())

@@ -78,12 +78,16 @@ strip_wall() { # summary.csv without the wall_time_s column
            { out = ""; for (i = 1; i <= NF; i++) if (i != c) out = out (out == "" ? "" : ",") $i; print out }' "$1"
 }
 diff <(strip_wall "$work/single/summary.csv") <(strip_wall "$work/merged/summary.csv")
+# The statistics over seeds, but for the wall time's.
+diff <(grep -v ',wall_time_s,' "$work/single/summary_stats.csv") \
+  <(grep -v ',wall_time_s,' "$work/merged/summary_stats.csv")
 status=0
-(cd "$work/single" && find . -type f ! -name 'wall_time.txt' ! -name 'result.csv' ! -name 'summary.csv' ! -path './figures/*' | sort) > "$work/files"
+(cd "$work/single" && find . -type f ! -name 'wall_time.txt' ! -name 'result.csv' ! -name 'summary.csv' ! -name 'summary_stats.csv' ! -path './figures/*' | sort) > "$work/files"
 while read -r f; do
   cmp -s "$work/single/$f" "$work/merged/$f" || { echo "differs: $f"; status=1; }
 done < "$work/files"
 echo "$(wc -l < "$work/files") files compared; state hashes:"
-cut -d, -f1,3,23 "$work/merged/summary.csv"
+awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "state_hash") h = i } { print $1 "," $3 "," $h }' \
+  "$work/merged/summary.csv"
 [ $status = 0 ] && echo "OK: the Slurm-sharded sweep equals the single-process sweep bit for bit"
 exit $status
