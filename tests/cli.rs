@@ -109,6 +109,12 @@ fn small_sweep_writes_the_output_contract_and_resumes() {
         assert!((mean - want).abs() < 1e-6, "{mean} against {want}");
         assert_eq!(phi[4].parse::<f64>().unwrap(), 0.0);
     }
+    let md = fs::read_to_string(out.join("paper_comparison.md")).unwrap();
+    assert!(
+        md.contains("| quantity | paper | α = 1 (1 seed) | α = 2 (1 seed) |"),
+        "{md}"
+    );
+    assert!(md.contains("| Φ, whole cell |"), "{md}");
     for a in ["alpha-1", "alpha-2"] {
         for f in [
             "particles.csv",

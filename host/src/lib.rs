@@ -4,6 +4,7 @@
 pub mod analysis;
 pub mod atomic;
 pub mod cli;
+pub mod comparison;
 pub mod config;
 pub mod config_file;
 pub mod convergence;

@@ -308,8 +308,9 @@ impl Sweep {
 
 /// Writes a sweep's tables into `out` from its finished packings (directory and summary row,
 /// in job order): `summary.csv`; `connectivity.csv`, `connectivity_bulk.csv` and
-/// `connectivity_by_size.csv` gathered from the packing directories; and `summary_stats.csv`,
-/// the per-α statistics over seeds of those tables.
+/// `connectivity_by_size.csv` gathered from the packing directories; `summary_stats.csv`,
+/// the per-α statistics over seeds of those tables; and `paper_comparison.md`, the paper's
+/// numbers next to them.
 pub fn write_tables(out: &Path, finished: &[(PathBuf, Vec<String>)]) -> Result<(), SweepError> {
     let io = |e: io::Error| SweepError::Run(format!("writing sweep tables: {e}"));
     let rows: Vec<&Vec<String>> = finished.iter().map(|(_, r)| r).collect();
@@ -331,6 +332,11 @@ pub fn write_tables(out: &Path, finished: &[(PathBuf, Vec<String>)]) -> Result<(
         &out.join("summary_stats.csv"),
         crate::seed_stats::STATS_HEADER,
         &stats,
+    )
+    .map_err(io)?;
+    atomic::write(
+        &out.join("paper_comparison.md"),
+        crate::comparison::markdown(&stats).as_bytes(),
     )
     .map_err(io)?;
     Ok(())
