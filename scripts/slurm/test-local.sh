@@ -78,11 +78,13 @@ strip_wall() { # summary.csv without the wall_time_s column
            { out = ""; for (i = 1; i <= NF; i++) if (i != c) out = out (out == "" ? "" : ",") $i; print out }' "$1"
 }
 diff <(strip_wall "$work/single/summary.csv") <(strip_wall "$work/merged/summary.csv")
-# The statistics over seeds, but for the wall time's.
+# The statistics over seeds and the comparison with the paper, but for the wall time's.
 diff <(grep -v ',wall_time_s,' "$work/single/summary_stats.csv") \
   <(grep -v ',wall_time_s,' "$work/merged/summary_stats.csv")
+diff <(grep -v '^| wall time' "$work/single/paper_comparison.md") \
+  <(grep -v '^| wall time' "$work/merged/paper_comparison.md")
 status=0
-(cd "$work/single" && find . -type f ! -name 'wall_time.txt' ! -name 'result.csv' ! -name 'summary.csv' ! -name 'summary_stats.csv' ! -path './figures/*' | sort) > "$work/files"
+(cd "$work/single" && find . -type f ! -name 'wall_time.txt' ! -name 'result.csv' ! -name 'summary.csv' ! -name 'summary_stats.csv' ! -name 'paper_comparison.md' ! -path './figures/*' | sort) > "$work/files"
 while read -r f; do
   cmp -s "$work/single/$f" "$work/merged/$f" || { echo "differs: $f"; status=1; }
 done < "$work/files"
