@@ -119,15 +119,20 @@ fn add_smallest_class(values: &mut Values, by_size: &Table) -> Result<(), Figure
     Ok(())
 }
 
-/// Mean, sample standard deviation (0 for one value), minimum and maximum.
-fn describe(v: &[f64]) -> [f64; 4] {
+/// Mean and sample standard deviation (0 for a single value).
+pub fn mean_sd(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let mean = v.iter().sum::<f64>() / n;
-    let sd = if v.len() < 2 {
-        0.0
-    } else {
-        (v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0)).sqrt()
-    };
+    if v.len() < 2 {
+        return (mean, 0.0);
+    }
+    let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
+    (mean, var.sqrt())
+}
+
+/// Mean, sample standard deviation, minimum and maximum.
+fn describe(v: &[f64]) -> [f64; 4] {
+    let (mean, sd) = mean_sd(v);
     let min = v.iter().copied().fold(f64::INFINITY, f64::min);
     let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     [mean, sd, min, max]

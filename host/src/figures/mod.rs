@@ -5,6 +5,7 @@ pub mod charts;
 pub mod pictures;
 pub mod table;
 
+use crate::seed_stats::mean_sd;
 use charts::{line_chart, Axes, Series};
 use pictures::{Bond, Sphere};
 use plotters::chart::SeriesLabelPosition;
@@ -25,17 +26,6 @@ fn key(alpha: f64) -> i64 {
 
 fn alpha_of(k: i64) -> f64 {
     k as f64 / 1000.0
-}
-
-/// Mean and (sample) standard deviation.
-fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    if v.len() < 2 {
-        return (m, 0.0);
-    }
-    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
-    (m, var.sqrt())
 }
 
 fn io_error(path: &Path, e: std::io::Error) -> FigureError {
