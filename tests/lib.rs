@@ -5,6 +5,7 @@ mod analysis;
 mod cli;
 mod collision;
 mod drag;
+mod energy;
 mod figures;
 mod fuzz_regressions;
 mod golden;
