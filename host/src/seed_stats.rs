@@ -4,39 +4,30 @@
 //! contacts), for the whole cell and the bulk window.
 
 use crate::figures::{FigureError, Table};
+use crate::report::SUMMARY_HEADER;
 use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Header of `summary_stats.csv`.
 pub const STATS_HEADER: &[&str] = &["alpha", "quantity", "seeds", "mean", "sd", "min", "max"];
 
-/// The `summary.csv` columns summarised (identifiers, the window bounds and the hash are not).
-const SUMMARY_QUANTITIES: &[&str] = &[
-    "phi",
-    "phi_bulk",
-    "z",
-    "z_mech",
-    "z_bulk",
-    "z_mech_bulk",
-    "rattler_fraction",
-    "floating_fraction",
-    "floating_fraction_bulk",
-    "p_c3",
-    "p_c4",
-    "p_c5",
-    "p_c6",
-    "p_c7",
-    "p_c3_bulk",
-    "p_c4_bulk",
-    "p_c5_bulk",
-    "p_c6_bulk",
-    "p_c7_bulk",
-    "steps",
-    "sim_time_s",
-    "wall_time_s",
-    "max_overlap_ratio",
-    "wall_force_ratio",
+/// The `summary.csv` columns that are not statistics: identifiers, the window bounds, the hash.
+const NOT_QUANTITIES: &[&str] = &[
+    "alpha",
+    "particles",
+    "seed",
+    "bulk_lo",
+    "bulk_hi",
+    "state_hash",
 ];
+
+/// The `summary.csv` columns summarised, in `summary.csv` order.
+fn summary_quantities() -> impl Iterator<Item = &'static str> {
+    SUMMARY_HEADER
+        .iter()
+        .copied()
+        .filter(|q| !NOT_QUANTITIES.contains(q))
+}
 
 /// Contact numbers whose share among the particles with at least four contacts is reported.
 const STABLE_SHARES: std::ops::RangeInclusive<usize> = 4..=7;
@@ -145,7 +136,7 @@ pub fn rows(dir: &Path) -> Result<Vec<Vec<String>>, FigureError> {
     let summary = Table::read(&dir.join("summary.csv"))?;
     let keys = packing_keys(&summary)?;
     let mut values: Values = BTreeMap::new();
-    for &q in SUMMARY_QUANTITIES {
+    for q in summary_quantities() {
         for (k, x) in keys.iter().zip(summary.numbers(q)?) {
             values.entry(*k).or_default().insert(q.to_string(), x);
         }
@@ -163,13 +154,12 @@ pub fn rows(dir: &Path) -> Result<Vec<Vec<String>>, FigureError> {
     let mut derived: Vec<&String> = values
         .values()
         .flat_map(|v| v.keys())
-        .filter(|q| !SUMMARY_QUANTITIES.contains(&q.as_str()))
+        .filter(|q| !summary_quantities().any(|s| s == q.as_str()))
         .collect();
     derived.sort();
     derived.dedup();
-    let order: Vec<&str> = SUMMARY_QUANTITIES
-        .iter()
-        .copied()
+    let order: Vec<&str> = summary_quantities()
+        .map(|q| -> &str { q })
         .chain(derived.iter().map(|s| s.as_str()))
         .collect();
     let alphas: std::collections::BTreeSet<i64> = values.keys().map(|(a, _)| *a).collect();
@@ -217,14 +207,10 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("polypack-seed-stats-{}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("dir");
         let mut header = vec!["alpha", "seed"];
-        header.extend(SUMMARY_QUANTITIES);
+        header.extend(summary_quantities());
         let row = |seed: f64, phi: f64| {
             let mut r = vec![2.0, seed];
-            r.extend(
-                SUMMARY_QUANTITIES
-                    .iter()
-                    .map(|q| if *q == "phi" { phi } else { 1.0 }),
-            );
+            r.extend(summary_quantities().map(|q| if q == "phi" { phi } else { 1.0 }));
             strings(&r)
         };
         write(
