@@ -3,43 +3,15 @@
 //! it. (A settled full-size packing heats up when its drag is switched off; this is where we
 //! rule out the integrator, walls, load and neighbour list as the source, see REPRODUCTION.md.)
 
+use crate::support::{compacted_column, to_f};
 use polypack_core::Speed;
-use polypack_host::packing::{setup, Numerics, Packing};
-use polypack_host::protocol::{compact, StopCriterion, Watch};
-use polypack_host::scene::Physics;
-
-fn compacted_column() -> Packing {
-    let num = Numerics {
-        damping_ratio_cap: 1.0,
-        ..Numerics::default()
-    };
-    let mut p = setup(&Physics::default(), 1.0, 400, 3, &num).expect("setup");
-    let stop = StopCriterion {
-        net_tol: 0.01,
-        ..StopCriterion::default()
-    };
-    compact(
-        &mut p,
-        &stop,
-        &mut Watch::default(),
-        0,
-        &mut |_, _| Ok(()),
-        &mut |_| {},
-    )
-    .expect("compacts");
-    p
-}
+use polypack_host::packing::Packing;
 
 /// Elastic energy Σ ½ k_n δ² (k_n = 1) of every overlapping pair (all pairs, periodic in x
 /// and y) and wall contact, plus the load's potential F z_wall.
 fn potential(p: &Packing) -> f64 {
     let n = p.sim.len();
-    let x: Vec<[f64; 3]> = p
-        .sim
-        .positions
-        .iter()
-        .map(|v| v.map(|c| c.to_num::<f64>()))
-        .collect();
+    let x: Vec<[f64; 3]> = p.sim.positions.iter().map(to_f).collect();
     let r: Vec<f64> = (0..n)
         .map(|i| p.reduced.diameters[p.sim.class_of(i)] / 2.0)
         .collect();
@@ -124,7 +96,7 @@ fn history(p: &mut Packing, checks: usize, every: u64) -> Vec<f64> {
 
 #[test]
 fn a_stirred_column_conserves_energy_without_the_dashpot_and_loses_it_with() {
-    let mut settled = compacted_column();
+    let (mut settled, _) = compacted_column(3);
     // The settle phase leaves its background drag on.
     settled.spec.drag = polypack_core::Ratio::ZERO;
     settled.sim.model = settled.spec.model().expect("model");

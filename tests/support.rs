@@ -1,7 +1,9 @@
 //! Small scenes built by hand.
 
 use polypack_core::{Force, Length, Model, Ratio, Speed, TopWall};
-use polypack_host::packing::SpecValues;
+use polypack_host::packing::{setup, Numerics, Packing, SpecValues};
+use polypack_host::protocol::{compact, StopCriterion, Watch};
+use polypack_host::scene::Physics;
 use polypack_host::sim::Simulation;
 
 /// A scene of equal classes `radii`/`masses` in a cubic-ish box, walls at 0 and `height`.
@@ -86,4 +88,30 @@ impl Scene {
 
 pub fn to_f(x: &[Length; 3]) -> [f64; 3] {
     x.map(|c| c.to_num::<f64>())
+}
+
+/// A 400-sphere column at α = 1 (seed `seed`), each contact's damping capped at critical,
+/// compacted and settled by the default protocol (contact changes allowed to 1 %), with the
+/// protocol's watch as it ended.
+pub fn compacted_column(seed: u64) -> (Packing, Watch) {
+    let num = Numerics {
+        damping_ratio_cap: 1.0,
+        ..Numerics::default()
+    };
+    let mut p = setup(&Physics::default(), 1.0, 400, seed, &num).expect("setup");
+    let stop = StopCriterion {
+        net_tol: 0.01,
+        ..StopCriterion::default()
+    };
+    let mut watch = Watch::default();
+    compact(
+        &mut p,
+        &stop,
+        &mut watch,
+        0,
+        &mut |_, _| Ok(()),
+        &mut |_| {},
+    )
+    .expect("compacts");
+    (p, watch)
 }

@@ -1,9 +1,7 @@
 //! Walls: a pressed sphere settles at overlap F/k_n; a compacted column carries the load.
 
-use crate::support::Scene;
-use polypack_host::packing::{setup, Numerics};
-use polypack_host::protocol::{compact, Phase, StopCriterion, Watch};
-use polypack_host::scene::Physics;
+use crate::support::{compacted_column, Scene};
+use polypack_host::protocol::Phase;
 
 /// One sphere between the walls, the top wall under load F: at rest both overlaps are F/k.
 #[test]
@@ -36,25 +34,7 @@ fn sphere_pressed_by_the_top_wall_settles_at_f_over_k() {
 /// reduced units), balance σ L_x L_y to 0.1 %, and the run's own wall balance is that sum.
 #[test]
 fn compacted_column_balances_the_applied_stress() {
-    let num = Numerics {
-        damping_ratio_cap: 1.0,
-        ..Numerics::default()
-    };
-    let mut p = setup(&Physics::default(), 1.0, 400, 7, &num).expect("setup");
-    let stop = StopCriterion {
-        net_tol: 0.01,
-        ..StopCriterion::default()
-    };
-    let mut watch = Watch::default();
-    compact(
-        &mut p,
-        &stop,
-        &mut watch,
-        0,
-        &mut |_, _| Ok(()),
-        &mut |_| {},
-    )
-    .expect("compacts");
+    let (mut p, watch) = compacted_column(7);
     assert_eq!(watch.phase, Phase::Settle, "the default protocol settles");
     let top = p.sim.wall.z.to_num::<f64>();
     let force: f64 = p

@@ -158,6 +158,8 @@ pub fn rows(dir: &Path) -> Result<Vec<Vec<String>>, FigureError> {
         .collect();
     derived.sort();
     derived.dedup();
+    // The map shortens the summary names' `'static` to the derived names' lifetime, which
+    // `chain` needs to see as one item type.
     let order: Vec<&str> = summary_quantities()
         .map(|q| -> &str { q })
         .chain(derived.iter().map(|s| s.as_str()))
