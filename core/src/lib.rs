@@ -47,4 +47,4 @@ pub use step::{
     Workspace,
 };
 pub use units::{Force, Length, Ratio, Speed};
-pub use vectors::Vectors;
+pub use vectors::{Vectors, VectorsMut};

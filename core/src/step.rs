@@ -34,7 +34,7 @@ use crate::state::State;
 use crate::units::{
     mul_round, Speed, FORCE_FRAC, KICK_FRAC, LENGTH_FRAC, RATIO_FRAC, RECIP_FRAC, SPEED_FRAC,
 };
-use crate::vectors::Vectors;
+use crate::vectors::{Vectors, VectorsMut};
 
 /// Scratch storage for a step, owned by the caller.
 #[derive(Debug)]
@@ -413,18 +413,18 @@ fn kick(f: [i64; 3], k: i64, particle: usize) -> Result<[i64; 3], Error> {
 /// model is undamped) and `velocities` hold the same particles as `forces`, so a thread can
 /// kick its own chunk. Nothing of the state is touched, so on error the step can be abandoned
 /// cleanly.
-pub fn kick_velocities<C: ClassMap>(
+pub fn kick_velocities<C: ClassMap, V: Vectors<Speed> + ?Sized>(
     model: &Model,
     classes: &C,
     first: usize,
     forces: &mut [[i64; 3]],
     damp: &[i64],
-    velocities: &[[Speed; 3]],
+    velocities: &V,
 ) -> Result<(), Error> {
     if model.damped() {
-        kick_range::<C, true>(model, classes, first, forces, damp, velocities)
+        kick_range::<C, V, true>(model, classes, first, forces, damp, velocities)
     } else {
-        kick_range::<C, false>(model, classes, first, forces, damp, velocities)
+        kick_range::<C, V, false>(model, classes, first, forces, damp, velocities)
     }
 }
 
@@ -436,30 +436,30 @@ fn blow_up(model: &Model, particle: usize, speed: i64) -> Error {
     }
 }
 
-fn kick_range<C: ClassMap, const DAMPED: bool>(
+fn kick_range<C: ClassMap, V: Vectors<Speed> + ?Sized, const DAMPED: bool>(
     model: &Model,
     classes: &C,
     first: usize,
     forces: &mut [[i64; 3]],
     damp: &[i64],
-    velocities: &[[Speed; 3]],
+    velocities: &V,
 ) -> Result<(), Error> {
     let limit = model.speed_limit;
     let drag = model.drag_dt != 0;
     let gravity = model.gravity_kick != 0;
-    if velocities.len() < forces.len() || (DAMPED && damp.len() < forces.len()) {
+    if velocities.count() < forces.len() || (DAMPED && damp.len() < forces.len()) {
         return Err(Error::BufferTooSmall {
             buffer: Buffer::Particles,
             needed: forces.len(),
             provided: velocities
-                .len()
+                .count()
                 .min(if DAMPED { damp.len() } else { usize::MAX }),
         });
     }
     for (k, f) in forces.iter_mut().enumerate() {
         let i = first + k;
         let c = classes.class_of(i);
-        let v = velocities[k];
+        let v = velocities.at(k);
         if drag {
             *f = with_drag(*f, model.drag_coef[c], v.map(|x| x.to_bits()), i)?;
         }
@@ -526,33 +526,41 @@ pub fn kick_wall(
     Ok(vw)
 }
 
-/// Commits new velocities `new_v` (from [`kick_velocities`]) and moves the particles of these
-/// chunks (x and y wrapped into the box). Returns whether any moved more than half the skin
-/// from its `reference` position, i.e. whether the neighbour list must be rebuilt.
-pub fn drift_particles(
+/// Commits new velocities `new_v` (from [`kick_velocities`]) and moves the particles they
+/// belong to (x and y wrapped into the box); `velocities`, `positions` and `reference` hold
+/// the same particles as `new_v` (the shortest of them sets how many). Returns whether any
+/// moved more than half the skin from its `reference` position, i.e. whether the neighbour
+/// list must be rebuilt.
+pub fn drift_particles<V, P>(
     model: &Model,
     new_v: &[[i64; 3]],
-    velocities: &mut [[Speed; 3]],
-    positions: &mut [[crate::units::Length; 3]],
+    velocities: &mut V,
+    positions: &mut P,
     reference: &[[crate::units::Length; 3]],
-) -> bool {
+) -> bool
+where
+    V: VectorsMut<Speed> + ?Sized,
+    P: VectorsMut<crate::units::Length> + ?Sized,
+{
     let dt = model.dt;
+    let n = new_v
+        .len()
+        .min(velocities.count())
+        .min(positions.count())
+        .min(reference.len());
     let mut moved = false;
-    for (((nv, v), x), r) in new_v
-        .iter()
-        .zip(velocities.iter_mut())
-        .zip(positions.iter_mut())
-        .zip(reference)
-    {
-        for k in 0..3 {
-            v[k] = Speed::from_bits(nv[k]);
-            let mut xk = x[k].to_bits() + mul_round(nv[k], dt, DRIFT_SHIFT) as i64;
-            if k < 2 {
-                xk = wrap(xk, model.box_len[k]);
+    for (k, (nv, r)) in new_v[..n].iter().zip(&reference[..n]).enumerate() {
+        let mut x = positions.at(k);
+        for a in 0..3 {
+            let mut xa = x[a].to_bits() + mul_round(nv[a], dt, DRIFT_SHIFT) as i64;
+            if a < 2 {
+                xa = wrap(xa, model.box_len[a]);
             }
-            x[k] = crate::units::Length::from_bits(xk);
+            x[a] = crate::units::Length::from_bits(xa);
         }
-        moved |= norm2(&separation(r, x, model.box_len)) > model.half_skin2;
+        velocities.set(k, nv.map(Speed::from_bits));
+        positions.set(k, x);
+        moved |= norm2(&separation(r, &x, model.box_len)) > model.half_skin2;
     }
     moved
 }

@@ -1,7 +1,7 @@
-//! Read access to per-particle 3-vectors (positions, velocities). The kernels read through
-//! [`Vectors`] so that a caller can keep the state in storage of its own: the host's threads
-//! share it through relaxed atomics, which read and write as plain moves, so that each thread
-//! writes its own part of the state in place.
+//! Access to per-particle 3-vectors (positions, velocities). The kernels read through
+//! [`Vectors`] and write through [`VectorsMut`] so that a caller can keep the state in storage
+//! of its own: the host's threads share it through relaxed atomics, which read and write as
+//! plain moves, so that each thread reads and writes its own part of the state in place.
 
 /// Per-particle 3-vectors that the kernels read.
 pub trait Vectors<T> {
@@ -9,6 +9,13 @@ pub trait Vectors<T> {
     fn count(&self) -> usize;
     /// The vector of particle `i`; panics when `i` is out of range, as slice indexing does.
     fn at(&self, i: usize) -> [T; 3];
+}
+
+/// Per-particle 3-vectors that the kernels also write.
+pub trait VectorsMut<T>: Vectors<T> {
+    /// Sets the vector of particle `i`; panics when `i` is out of range, as slice indexing
+    /// does.
+    fn set(&mut self, i: usize, v: [T; 3]);
 }
 
 impl<T: Copy> Vectors<T> for [[T; 3]] {
@@ -19,5 +26,12 @@ impl<T: Copy> Vectors<T> for [[T; 3]] {
     #[inline(always)]
     fn at(&self, i: usize) -> [T; 3] {
         self[i]
+    }
+}
+
+impl<T: Copy> VectorsMut<T> for [[T; 3]] {
+    #[inline(always)]
+    fn set(&mut self, i: usize, v: [T; 3]) {
+        self[i] = v;
     }
 }

@@ -1,6 +1,6 @@
 //! Stepping on several threads, bit-identical to [`polypack_core::step()`].
 //!
-//! A step has two parallel phases, separated by barriers:
+//! A step has three parallel phases, separated by barriers:
 //! 1. forces: particles are split into 16 blocks per worker (`BLOCKS_PER_WORKER`) of equal
 //!    half-list work. Each worker adds the forces of the blocks of its own index range, from the
 //!    front, into buffers of its own (a pair's force also lands on its partner, wherever it
@@ -10,16 +10,18 @@
 //!    work; keeping each worker on its own range from step to step keeps its part of the state
 //!    in its core's cache (handing blocks out in turn made the 2-thread step no faster than
 //!    one). Which worker adds which block never changes the bits;
-//! 2. update: particles are split into equal chunks; each worker sums the force buffers of
-//!    all workers over its chunk, kicks and drifts the chunk into buffers of its own.
+//! 2. kick: particles are split into equal chunks; each worker sums the force buffers of all
+//!    workers over its chunk and kicks the chunk's velocities into a buffer of its own (the
+//!    state is only read, so a step that fails here leaves it as it was);
+//! 3. drift: once worker 0 has checked the step and moved the wall, each worker writes its
+//!    chunk's new velocities and positions in place, into the shared arrays
+//!    ([`crate::shared_vectors`]), so the chunk stays in its core's cache.
 //!
-//! The calling thread is worker 0; between steps it checks for errors, moves the wall and
-//! rebuilds the neighbour list when needed, and then every worker writes its own chunk of the
-//! new state into the shared arrays ([`crate::shared_vectors`]), so the chunk stays in its
-//! core's cache. Integer addition is associative, so the sums, and
-//! everything after them, are the same bits for any number of threads. Workers live for one
-//! [`run`] call (spawning a thread costs ~0.4 ms here, more than a step of 3000 spheres) and
-//! meet at a spinning barrier (a sleeping one costs tens of microseconds per wake-up).
+//! Between steps worker 0 rebuilds the neighbour list when a particle moved far. Integer
+//! addition is associative, so the sums, and everything after them, are the same bits for
+//! any number of threads. Workers live for one [`run`] call (spawning a thread costs ~0.4 ms
+//! here, more than a step of 3000 spheres) and meet at a spinning barrier (a sleeping one
+//! costs tens of microseconds per wake-up).
 
 use crate::shared_vectors::SharedVectors;
 use crate::spin_barrier::SpinBarrier;
@@ -42,13 +44,12 @@ struct Sums {
     wall: (i64, i64),
 }
 
-/// What one worker computes for its chunk in the update phase.
+/// What one worker computes for its chunk in the kick phase, and whether a particle of the
+/// chunk moved far in the drift phase.
 #[derive(Debug, Clone, Default)]
 struct Update {
     new_v: Vec<[i64; 3]>,
     damp: Vec<i64>,
-    velocities: Vec<[Speed; 3]>,
-    positions: Vec<[Length; 3]>,
     moved: bool,
 }
 
@@ -120,7 +121,7 @@ pub struct Parts<'s, 'l> {
 }
 
 /// The state as the workers see it. The particles' arrays are written chunk by chunk, each by
-/// its worker, in the store phase; the rest by worker 0 only while the others wait.
+/// its worker, in the drift phase; the rest by worker 0 only while the others wait.
 struct Shared<'s, 'l> {
     positions: SharedVectors<Length>,
     velocities: SharedVectors<Speed>,
@@ -194,10 +195,12 @@ fn force_phase<C: ClassMap>(
     let np = sh.positions.count();
     let mut s = sums.write().map_err(|_| (0, WORKER_PANICKED))?;
     let s = &mut *s;
-    s.forces.clear();
+    // `fill` on a buffer already long enough is a memset; `resize` after `clear` wrote
+    // element by element.
     s.forces.resize(np, [0; 3]);
-    s.damp.clear();
+    s.forces.as_flattened_mut().fill(0);
     s.damp.resize(if model.damped() { np } else { 0 }, 0);
+    s.damp.fill(0);
     let mut taken = 0;
     let mut segment = t;
     s.wall = accumulate_forces(
@@ -224,9 +227,10 @@ fn force_phase<C: ClassMap>(
     Ok(())
 }
 
-/// Phase 2 for worker `t`: sums every worker's forces over its chunk, then kicks and drifts
-/// the chunk into its own update buffers (the state is only read).
-fn update_phase<C: ClassMap>(
+/// Phase 2 for worker `t`: sums every worker's forces over its chunk and kicks the chunk's
+/// velocities into its own buffer. The state is only read, so a failed step leaves it as it
+/// was.
+fn kick_phase<C: ClassMap>(
     model: &Model,
     classes: &C,
     sh: &Shared<'_, '_>,
@@ -236,51 +240,68 @@ fn update_phase<C: ClassMap>(
 ) -> Result<(), Error> {
     let mut u = scratch[t].update.lock().map_err(|_| WORKER_PANICKED)?;
     let u = &mut *u;
-    let len = chunk.len();
-    u.new_v.clear();
-    u.new_v.resize(len, [0; 3]);
-    u.damp.clear();
-    u.damp.resize(if model.damped() { len } else { 0 }, 0);
-    for sc in scratch {
+    let damp_chunk = if model.damped() { chunk.clone() } else { 0..0 };
+    for (w, sc) in scratch.iter().enumerate() {
         let s = sc.sums.read().map_err(|_| WORKER_PANICKED)?;
-        for (k, (acc, f)) in u.new_v.iter_mut().zip(&s.forces[chunk.clone()]).enumerate() {
+        let (forces, damp) = (&s.forces[chunk.clone()], &s.damp[damp_chunk.clone()]);
+        if w == 0 {
+            u.new_v.clear();
+            u.new_v.extend_from_slice(forces);
+            u.damp.clear();
+            u.damp.extend_from_slice(damp);
+            continue;
+        }
+        for (k, (acc, f)) in u.new_v.iter_mut().zip(forces).enumerate() {
             for a in 0..3 {
                 acc[a] = acc[a]
                     .checked_add(f[a])
                     .ok_or(sum_overflow("force sum", chunk.start + k))?;
             }
         }
-        if model.damped() {
-            for (k, (acc, d)) in u.damp.iter_mut().zip(&s.damp[chunk.clone()]).enumerate() {
-                *acc = acc
-                    .checked_add(*d)
-                    .ok_or(sum_overflow("damping sum", chunk.start + k))?;
-            }
+        for (k, (acc, d)) in u.damp.iter_mut().zip(damp).enumerate() {
+            *acc = acc
+                .checked_add(*d)
+                .ok_or(sum_overflow("damping sum", chunk.start + k))?;
         }
     }
-    sh.velocities.load(chunk.clone(), &mut u.velocities);
-    sh.positions.load(chunk.clone(), &mut u.positions);
     kick_velocities(
         model,
         classes,
         chunk.start,
         &mut u.new_v,
         &u.damp,
-        &u.velocities,
-    )?;
-    u.moved = drift_particles(
-        model,
-        &u.new_v,
-        &mut u.velocities,
-        &mut u.positions,
-        &sh.neighbors.reference()[chunk],
-    );
+        &sh.velocities.chunk(chunk),
+    )
+}
+
+/// Phase 3 for worker `t`, once the step is known to succeed: commits the chunk's new
+/// velocities and moves its particles, in place.
+fn drift_phase(model: &Model, sh: &Shared<'_, '_>, scratch: &Scratch, chunk: Range<usize>) {
+    if let Ok(mut u) = scratch.update.lock() {
+        let u = &mut *u;
+        u.moved = drift_particles(
+            model,
+            &u.new_v,
+            &mut sh.velocities.chunk(chunk.clone()),
+            &mut sh.positions.chunk(chunk.clone()),
+            &sh.neighbors.reference()[chunk],
+        );
+    }
+}
+
+/// Marks the list for a rebuild if a particle moved far in the last drift phase.
+fn apply_moves(sh: &mut Shared<'_, '_>, scratch: &[Scratch]) -> Result<(), Error> {
+    for sc in scratch {
+        let mut u = sc.update.lock().map_err(|_| WORKER_PANICKED)?;
+        if std::mem::take(&mut u.moved) {
+            sh.neighbors.invalidate();
+        }
+    }
     Ok(())
 }
 
-/// Worker 0's part between steps, before the store phase: kicks and moves the wall and marks
-/// the list for a rebuild if a particle moved far. Everything fallible comes first, so an
-/// error leaves the state of the last step.
+/// Worker 0's part between the kick and the drift phase: kicks and moves the wall. Everything
+/// fallible comes before the drift phase, so an error leaves the state of the last step.
 fn finish_step(
     model: &Model,
     sh: &mut Shared<'_, '_>,
@@ -297,26 +318,11 @@ fn finish_step(
             .ok_or(sum_overflow("wall damping", usize::MAX))?;
     }
     let vw = kick_wall(model, sh.wall, wall_f, wall_b)?;
-    let mut moved = false;
-    for sc in scratch {
-        moved |= sc.update.lock().map_err(|_| WORKER_PANICKED)?.moved;
-    }
-    if moved {
-        sh.neighbors.invalidate();
-    }
     drift_wall(model, sh.wall, vw);
     Ok(StepReport {
         rebuilt: false,
         wall_contact_force: wall_f,
     })
-}
-
-/// The store phase of worker `t`: its chunk's new state into the shared arrays.
-fn store_chunk(sh: &Shared<'_, '_>, scratch: &Scratch, chunk: &Range<usize>) {
-    if let Ok(u) = scratch.update.lock() {
-        sh.positions.store(chunk.start, &u.positions);
-        sh.velocities.store(chunk.start, &u.velocities);
-    }
 }
 
 /// Records a worker's error in its own slot, keeping the smallest key.
@@ -371,18 +377,18 @@ pub fn run<C: ClassMap + Sync>(
     let scratch: &[Scratch] = parts.scratch;
     let barrier = SpinBarrier::new(threads);
     let stop = AtomicBool::new(false);
-    // Set by worker 0 before the store phase: the step succeeded, write it.
-    let store = AtomicBool::new(false);
+    // Set by worker 0 before the drift phase: the step succeeded, commit it.
+    let commit = AtomicBool::new(false);
     let failures: Vec<Failure> = (0..threads).map(|_| Mutex::new(None)).collect();
-    // Update errors rank after every force block, in chunk (particle) order.
-    let update_key = |t: usize| usize::MAX / 2 + t;
+    // Kick errors rank after every force block, in chunk (particle) order.
+    let kick_key = |t: usize| usize::MAX / 2 + t;
     let outcome = thread::scope(|s| {
         for t in 1..threads {
-            let (shared, barrier, stop, store, failure, chunk, segments) = (
+            let (shared, barrier, stop, commit, failure, chunk, segments) = (
                 &shared,
                 &barrier,
                 &stop,
-                &store,
+                &commit,
                 &failures[t],
                 chunks[t].clone(),
                 &segments,
@@ -399,19 +405,19 @@ pub fn run<C: ClassMap + Sync>(
                 record(failure, r);
                 barrier.wait(); // all forces are in
                 let r = match shared.read() {
-                    Ok(sh) => update_phase(model, classes, &sh, scratch, chunk.clone(), t),
+                    Ok(sh) => kick_phase(model, classes, &sh, scratch, chunk.clone(), t),
                     Err(_) => Err(WORKER_PANICKED),
                 };
-                let r = r.map_err(|e| (update_key(t), e));
+                let r = r.map_err(|e| (kick_key(t), e));
                 record(failure, r);
-                barrier.wait(); // all chunks are updated
+                barrier.wait(); // all chunks are kicked
                 barrier.wait(); // worker 0 has checked the step and moved the wall
-                if store.load(Ordering::Acquire) {
+                if commit.load(Ordering::Acquire) {
                     if let Ok(sh) = shared.read() {
-                        store_chunk(&sh, &scratch[t], &chunk);
+                        drift_phase(model, &sh, &scratch[t], chunk.clone());
                     }
                 }
-                barrier.wait(); // the new state is stored
+                barrier.wait(); // every chunk has moved
             });
         }
         let mut done = 0u64;
@@ -421,9 +427,13 @@ pub fn run<C: ClassMap + Sync>(
                 let rebuilt = {
                     let mut sh = shared.write().map_err(|_| WORKER_PANICKED)?;
                     let sh = &mut *sh;
+                    apply_moves(sh, scratch)?;
                     let rebuilt = sh.neighbors.ensure(model, classes, &sh.positions)?;
-                    sh.blocks =
-                        force_ranges(sh.neighbors.offsets(), np, threads * BLOCKS_PER_WORKER);
+                    // The blocks split the list's entries, which change only in a rebuild.
+                    if rebuilt || sh.blocks.is_empty() {
+                        sh.blocks =
+                            force_ranges(sh.neighbors.offsets(), np, threads * BLOCKS_PER_WORKER);
+                    }
                     for (t, seg) in segments.iter().enumerate() {
                         seg.reset(t * BLOCKS_PER_WORKER..(t + 1) * BLOCKS_PER_WORKER);
                     }
@@ -439,10 +449,10 @@ pub fn run<C: ClassMap + Sync>(
                 record(&failures[0], r);
                 barrier.wait();
                 let r = match shared.read() {
-                    Ok(sh) => update_phase(model, classes, &sh, scratch, chunks[0].clone(), 0),
+                    Ok(sh) => kick_phase(model, classes, &sh, scratch, chunks[0].clone(), 0),
                     Err(_) => Err(WORKER_PANICKED),
                 };
-                let r = r.map_err(|e| (update_key(0), e));
+                let r = r.map_err(|e| (kick_key(0), e));
                 record(&failures[0], r);
                 barrier.wait();
                 let report = match first_failure(&failures) {
@@ -452,11 +462,11 @@ pub fn run<C: ClassMap + Sync>(
                         Err(_) => Err(WORKER_PANICKED),
                     },
                 };
-                store.store(report.is_ok(), Ordering::Release);
+                commit.store(report.is_ok(), Ordering::Release);
                 barrier.wait();
                 if report.is_ok() {
                     if let Ok(sh) = shared.read() {
-                        store_chunk(&sh, &scratch[0], &chunks[0]);
+                        drift_phase(model, &sh, &scratch[0], chunks[0].clone());
                     }
                 }
                 barrier.wait();
@@ -475,7 +485,15 @@ pub fn run<C: ClassMap + Sync>(
         }
         stop.store(true, Ordering::Release);
         barrier.wait();
-        (done, last)
+        // The last step's moves, which no next step has looked at.
+        let moves = match shared.write() {
+            Ok(mut sh) => apply_moves(&mut sh, scratch),
+            Err(_) => Err(WORKER_PANICKED),
+        };
+        match (moves, last) {
+            (Err(e), Ok(_)) => (done, Err(e)),
+            (_, last) => (done, last),
+        }
     });
     if let Ok(sh) = shared.into_inner() {
         sh.positions.copy_to(parts.positions);

@@ -5,7 +5,7 @@
 //! force phase (perf: partner loads took twice the share of the force loop that they take on
 //! one thread); here each thread writes its own chunk in place and keeps it in its cache.
 
-use polypack_core::{Length, Speed, Vectors};
+use polypack_core::{Length, Speed, Vectors, VectorsMut};
 use std::marker::PhantomData;
 use std::sync::atomic::{AtomicI64, Ordering};
 
@@ -54,19 +54,12 @@ impl<T: RawBits> SharedVectors<T> {
         }
     }
 
-    /// Writes `v` to the particles from `first` on.
-    pub fn store(&self, first: usize, v: &[[T; 3]]) {
-        for (a, x) in self.items[first..].iter().zip(v) {
-            for k in 0..3 {
-                a[k].store(x[k].raw(), Ordering::Relaxed);
-            }
+    /// The particles of `range`, to read and write in place (each thread its own range).
+    pub fn chunk(&self, range: std::ops::Range<usize>) -> SharedChunk<'_, T> {
+        SharedChunk {
+            items: &self.items[range],
+            kind: PhantomData,
         }
-    }
-
-    /// Reads the particles of `range` into `out` (cleared first).
-    pub fn load(&self, range: std::ops::Range<usize>, out: &mut Vec<[T; 3]>) {
-        out.clear();
-        out.extend(self.items[range].iter().map(read));
     }
 
     /// Copies everything back into `out` (as long as `self`).
@@ -81,6 +74,33 @@ impl<T: RawBits> SharedVectors<T> {
 #[inline(always)]
 fn read<T: RawBits>(a: &[AtomicI64; 3]) -> [T; 3] {
     [0, 1, 2].map(|k| T::from_raw(a[k].load(Ordering::Relaxed)))
+}
+
+/// A range of a [`SharedVectors`], indexed from its start.
+#[derive(Debug)]
+pub struct SharedChunk<'a, T> {
+    items: &'a [[AtomicI64; 3]],
+    kind: PhantomData<T>,
+}
+
+impl<T: RawBits> Vectors<T> for SharedChunk<'_, T> {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.items.len()
+    }
+    #[inline(always)]
+    fn at(&self, i: usize) -> [T; 3] {
+        read(&self.items[i])
+    }
+}
+
+impl<T: RawBits> VectorsMut<T> for SharedChunk<'_, T> {
+    #[inline(always)]
+    fn set(&mut self, i: usize, v: [T; 3]) {
+        for (a, x) in self.items[i].iter().zip(v) {
+            a.store(x.raw(), Ordering::Relaxed);
+        }
+    }
 }
 
 impl<T: RawBits> Vectors<T> for SharedVectors<T> {
@@ -99,21 +119,23 @@ mod tests {
     use super::*;
 
     #[test]
-    fn stores_and_loads_round_trip() {
+    fn chunks_read_and_write_their_own_range() {
         let v: Vec<[Length; 3]> = (0..5)
             .map(|i| [i, -i, 7 * i].map(|b| Length::from_bits(b << 30)))
             .collect();
         let s = SharedVectors::new(&v);
         assert_eq!(s.count(), 5);
         assert_eq!(s.at(3), v[3]);
-        let w = vec![[Length::from_bits(42); 3]; 2];
-        s.store(2, &w);
-        let mut out = Vec::new();
-        s.load(1..4, &mut out);
-        assert_eq!(out, vec![v[1], w[0], w[1]]);
+        let w = [Length::from_bits(42); 3];
+        let mut c = s.chunk(2..4);
+        assert_eq!(c.count(), 2);
+        assert_eq!(c.at(1), v[3]);
+        c.set(1, w);
+        assert_eq!(s.at(3), w);
         let mut all = vec![[Length::ZERO; 3]; 5];
         s.copy_to(&mut all);
+        assert_eq!(all[..3], v[..3]);
+        assert_eq!(all[3], w);
         assert_eq!(all[4], v[4]);
-        assert_eq!(all[2], w[0]);
     }
 }
