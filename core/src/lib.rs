@@ -33,6 +33,7 @@ mod overlap;
 pub mod pair;
 pub mod state;
 pub mod step;
+pub mod sums;
 pub mod units;
 pub mod vectors;
 
@@ -46,5 +47,6 @@ pub use step::{
     accumulate_forces, drift_particles, drift_wall, kick_velocities, kick_wall, step, StepReport,
     Workspace,
 };
+pub use sums::{ForceSums, SliceSums};
 pub use units::{Force, Length, Ratio, Speed};
 pub use vectors::{Vectors, VectorsMut};

@@ -31,6 +31,7 @@ use crate::neighbor::NeighborList;
 use crate::overlap::overlap_and_inverse;
 use crate::pair::{norm2, separation, wrap};
 use crate::state::State;
+use crate::sums::{checked_sum, ForceSums, SliceSums};
 use crate::units::{
     mul_round, Speed, FORCE_FRAC, KICK_FRAC, LENGTH_FRAC, RATIO_FRAC, RECIP_FRAC, SPEED_FRAC,
 };
@@ -72,7 +73,7 @@ fn overflow(quantity: &'static str, particle: usize) -> Error {
 
 #[inline(always)]
 fn add(acc: &mut i64, x: i64, particle: usize) -> Result<(), Error> {
-    *acc = acc.checked_add(x).ok_or(overflow("force sum", particle))?;
+    *acc = checked_sum(*acc, x, particle)?;
     Ok(())
 }
 
@@ -114,8 +115,10 @@ pub fn step<C: ClassMap>(
             let mut all = Some(0..n);
             move || all.take()
         },
-        &mut ws.forces[..n],
-        &mut ws.damp[..],
+        &mut SliceSums {
+            forces: &mut ws.forces[..n],
+            damp: &mut ws.damp[..],
+        },
     )?;
     kick_velocities(
         model,
@@ -144,15 +147,15 @@ pub fn step<C: ClassMap>(
 }
 
 /// Adds the contact forces (and, when damped, the dashpot sums) of the particles in the ranges
-/// `next_range` hands out, until it returns `None`, to `forces` and `damp`, which cover all
-/// particles: a pair's force also goes to its partner, which may lie outside the range. The
-/// caller zeroes the buffers. Sums are integer sums, so splitting the particles over any number
+/// `next_range` hands out, until it returns `None`, to `sums`, which cover all particles: a
+/// pair's force also goes to its partner, which may lie outside the range. The caller zeroes
+/// the sums. Sums are integer sums, so splitting the particles over any number
 /// of ranges, taken in any order by any number of callers with buffers of their own (added
 /// afterwards), gives the same bits. The state is checked once, before the first range; on an
 /// error the range last handed out holds the particle it names. Returns the contact force on
 /// the top wall and its dashpot sum.
 #[allow(clippy::too_many_arguments)]
-pub fn accumulate_forces<C, P, V>(
+pub fn accumulate_forces<C, P, V, S>(
     model: &Model,
     classes: &C,
     positions: &P,
@@ -160,20 +163,20 @@ pub fn accumulate_forces<C, P, V>(
     wall: &crate::state::TopWall,
     neighbors: &NeighborList<'_>,
     mut next_range: impl FnMut() -> Option<core::ops::Range<usize>>,
-    forces: &mut [[i64; 3]],
-    damp: &mut [i64],
+    sums: &mut S,
 ) -> Result<(i64, i64), Error>
 where
     C: ClassMap,
     P: Vectors<crate::units::Length> + ?Sized,
     V: Vectors<Speed> + ?Sized,
+    S: ForceSums + ?Sized,
 {
     let n = positions.count();
-    if forces.len() < n || velocities.count() < n || (model.damped() && damp.len() < n) {
+    if sums.count() < n || velocities.count() < n || (model.damped() && sums.damp_count() < n) {
         return Err(Error::BufferTooSmall {
             buffer: Buffer::Particles,
             needed: n,
-            provided: forces.len().min(velocities.count()),
+            provided: sums.count().min(velocities.count()),
         });
     }
     check_state(model, velocities, wall)?;
@@ -187,12 +190,12 @@ where
             });
         }
         let (f, b) = if model.damped() {
-            forces_range::<C, P, V, true>(
-                model, classes, positions, velocities, wall, neighbors, range, forces, damp,
+            forces_range::<C, P, V, S, true>(
+                model, classes, positions, velocities, wall, neighbors, range, sums,
             )
         } else {
-            forces_range::<C, P, V, false>(
-                model, classes, positions, velocities, wall, neighbors, range, forces, damp,
+            forces_range::<C, P, V, S, false>(
+                model, classes, positions, velocities, wall, neighbors, range, sums,
             )
         }?;
         wall_f = wall_f.checked_add(f).ok_or(overflow("wall force", NONE))?;
@@ -231,7 +234,7 @@ fn check_state<V: Vectors<Speed> + ?Sized>(
 
 /// The kernel of [`accumulate_forces`], monomorphised with and without the dashpot.
 #[allow(clippy::too_many_arguments)]
-fn forces_range<C, P, V, const DAMPED: bool>(
+fn forces_range<C, P, V, S, const DAMPED: bool>(
     model: &Model,
     classes: &C,
     pos: &P,
@@ -239,13 +242,13 @@ fn forces_range<C, P, V, const DAMPED: bool>(
     wall: &crate::state::TopWall,
     neighbors: &NeighborList<'_>,
     range: core::ops::Range<usize>,
-    forces: &mut [[i64; 3]],
-    damp: &mut [i64],
+    sums: &mut S,
 ) -> Result<(i64, i64), Error>
 where
     C: ClassMap,
     P: Vectors<crate::units::Length> + ?Sized,
     V: Vectors<Speed> + ?Sized,
+    S: ForceSums + ?Sized,
 {
     let wall_z = wall.z.to_bits();
     let wall_v = wall.vz.to_bits();
@@ -297,14 +300,13 @@ where
                 f = i64::try_from(total).map_err(|_| overflow("contact force", i))?;
                 let b = model.damp_pair[ci][cj];
                 bi += b;
-                add(&mut damp[j], b, j)?;
+                sums.add_damp(j, b)?;
             }
             let fv = force_vector(mul_round(f, inv, 31), &d, i)?;
-            let fj = &mut forces[j];
             for k in 0..3 {
                 fi[k] = fi[k].checked_sub(fv[k]).ok_or(overflow("force sum", i))?;
-                add(&mut fj[k], fv[k], j)?;
             }
+            sums.add_force(j, fv)?;
         }
         // Bottom wall at z = 0.
         let z = xi[2].to_bits();
@@ -345,12 +347,9 @@ where
                 }
             }
         }
-        let acc = &mut forces[i];
-        for k in 0..3 {
-            add(&mut acc[k], fi[k], i)?;
-        }
+        sums.add_force(i, fi)?;
         if DAMPED {
-            add(&mut damp[i], bi, i)?;
+            sums.add_damp(i, bi)?;
         }
     }
     Ok((wall_f, wall_b))

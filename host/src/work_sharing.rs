@@ -1,0 +1,197 @@
+//! How the stepping threads share a phase's work: the particles are cut into blocks, each
+//! worker owns a contiguous segment of them and takes its own blocks from the front; a worker
+//! done with its segment takes blocks from the back of the others'. Taking work, rather than a
+//! fixed range per worker, keeps both cores busy to the end of a phase when a block costs more
+//! than another or a core is briefly slow (on this virtual machine one core at a time often
+//! runs at two thirds of the other's speed); owning a segment keeps each worker on the same
+//! blocks from step to step, so their part of the state stays in its core's cache (handing
+//! blocks out in turn made the 2-thread step no faster than one).
+
+use std::ops::Range;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Blocks per worker: enough that the last block taken is a small part of a phase, few enough
+/// that taking one (one atomic compare-exchange) costs nothing.
+pub const BLOCKS_PER_WORKER: usize = 32;
+
+/// Work per particle in units of list entries, besides its list entries (wall checks, loop).
+const PARTICLE_COST: u64 = 2;
+
+/// Splits particles into `parts` ranges of about equal force work. A pair is owned by one of
+/// its particles (the smaller, or the lower id), so list lengths vary from particle to particle
+/// and from place to place (small particles own their pairs with large ones): equal index
+/// ranges would not be equal work.
+pub fn force_ranges(offsets: &[u32], n: usize, parts: usize) -> Vec<Range<usize>> {
+    let cost = |i: usize| u64::from(offsets[i]) + PARTICLE_COST * i as u64;
+    let total = cost(n);
+    let mut bounds = vec![0usize];
+    for t in 1..parts {
+        let target = total * t as u64 / parts as u64;
+        let (mut lo, mut hi) = (*bounds.last().unwrap_or(&0), n);
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if cost(mid) < target {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        bounds.push(lo);
+    }
+    bounds.push(n);
+    bounds.windows(2).map(|w| w[0]..w[1]).collect()
+}
+
+/// `n` particles cut into `parts` ranges of equal length (± 1).
+pub fn equal_ranges(n: usize, parts: usize) -> Vec<Range<usize>> {
+    (0..parts)
+        .map(|t| n * t / parts..n * (t + 1) / parts)
+        .collect()
+}
+
+/// The blocks of one worker's segment not yet taken: `front..back`, packed in one atomic so
+/// the owner (from the front) and the others (from the back) never take the same block.
+#[derive(Debug, Default)]
+struct Segment(AtomicU64);
+
+impl Segment {
+    fn reset(&self, blocks: Range<usize>) {
+        self.0.store(
+            ((blocks.start as u64) << 32) | blocks.end as u64,
+            Ordering::Relaxed,
+        );
+    }
+
+    /// Takes the first block (`from_front`) or the last one, if any is left.
+    fn take(&self, from_front: bool) -> Option<usize> {
+        let mut now = self.0.load(Ordering::Relaxed);
+        loop {
+            let (front, back) = (now >> 32, now & 0xffff_ffff);
+            if front >= back {
+                return None;
+            }
+            let (taken, next) = if from_front {
+                (front, ((front + 1) << 32) | back)
+            } else {
+                (back - 1, (front << 32) | (back - 1))
+            };
+            match self
+                .0
+                .compare_exchange_weak(now, next, Ordering::Relaxed, Ordering::Relaxed)
+            {
+                Ok(_) => return Some(taken as usize),
+                Err(seen) => now = seen,
+            }
+        }
+    }
+}
+
+/// One phase's blocks, [`BLOCKS_PER_WORKER`] per worker, worker `t` owning
+/// `t * BLOCKS_PER_WORKER..(t + 1) * BLOCKS_PER_WORKER`.
+#[derive(Debug)]
+pub struct Segments(Vec<Segment>);
+
+impl Segments {
+    /// The segments of `workers` workers, all taken (call [`Segments::refill`]).
+    pub fn new(workers: usize) -> Self {
+        Segments((0..workers.max(1)).map(|_| Segment::default()).collect())
+    }
+
+    /// Puts every block back (before the phase; the barrier that starts it publishes this).
+    pub fn refill(&self) {
+        for (t, s) in self.0.iter().enumerate() {
+            s.reset(t * BLOCKS_PER_WORKER..(t + 1) * BLOCKS_PER_WORKER);
+        }
+    }
+
+    /// The blocks worker `t` takes, in the order it takes them: its own segment's from the
+    /// front, then the next workers' from the back, until every block is taken. If a worker
+    /// stops early (on an error), every block before the one it stopped at in its own
+    /// segment is done, so the smallest failing block over all workers is the first failing
+    /// block in particle order.
+    pub fn taken_by(&self, t: usize) -> impl Iterator<Item = usize> + '_ {
+        let n = self.0.len();
+        let mut segment = t % n;
+        std::iter::from_fn(move || loop {
+            if let Some(b) = self.0[segment].take(segment == t % n) {
+                return Some(b);
+            }
+            segment = (segment + 1) % n;
+            if segment == t % n {
+                return None;
+            }
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::thread;
+
+    /// Owners taking from the front and thieves from the back, all at once, hand out every
+    /// block exactly once, and each owner takes its own blocks in order.
+    #[test]
+    fn segments_hand_out_every_block_exactly_once() {
+        const WORKERS: usize = 4;
+        let segments = Segments::new(WORKERS);
+        for _round in 0..200 {
+            segments.refill();
+            let taken: Vec<Vec<usize>> = thread::scope(|scope| {
+                let handles: Vec<_> = (0..WORKERS)
+                    .map(|t| {
+                        let segments = &segments;
+                        scope.spawn(move || segments.taken_by(t).collect::<Vec<_>>())
+                    })
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().expect("worker"))
+                    .collect()
+            });
+            for (t, mine) in taken.iter().enumerate() {
+                let own: Vec<usize> = mine
+                    .iter()
+                    .copied()
+                    .take_while(|b| b / BLOCKS_PER_WORKER == t)
+                    .collect();
+                let first = t * BLOCKS_PER_WORKER;
+                assert_eq!(own, (first..first + own.len()).collect::<Vec<_>>());
+            }
+            let mut all: Vec<usize> = taken.concat();
+            all.sort_unstable();
+            assert_eq!(all, (0..WORKERS * BLOCKS_PER_WORKER).collect::<Vec<_>>());
+        }
+    }
+
+    /// Blocks of equal cost: each holds about the same number of list entries.
+    #[test]
+    fn force_blocks_cover_the_particles_in_order_with_equal_cost() {
+        // Particle i owns 10 - i / 10 entries: low indices own more, as in a half list.
+        let mut offsets = vec![0u32];
+        for i in 0..100u32 {
+            offsets.push(offsets[i as usize] + 10 - i / 10);
+        }
+        let blocks = force_ranges(&offsets, 100, 4);
+        assert_eq!(blocks.first().map(|b| b.start), Some(0));
+        assert_eq!(blocks.last().map(|b| b.end), Some(100));
+        assert!(blocks.windows(2).all(|w| w[0].end == w[1].start));
+        let total = cost_of(&offsets, 0..100);
+        for b in &blocks {
+            let c = cost_of(&offsets, b.clone());
+            assert!(c.abs_diff(total / 4) <= 12, "{b:?} costs {c} of {total}");
+        }
+    }
+
+    #[test]
+    fn equal_ranges_cover_the_particles_in_order() {
+        let r = equal_ranges(10, 4);
+        assert_eq!(r, vec![0..2, 2..5, 5..7, 7..10]);
+        assert!(equal_ranges(3, 8).iter().map(|r| r.len()).sum::<usize>() == 3);
+    }
+
+    fn cost_of(offsets: &[u32], r: Range<usize>) -> u64 {
+        let cost = |i: usize| u64::from(offsets[i]) + PARTICLE_COST * i as u64;
+        cost(r.end) - cost(r.start)
+    }
+}
