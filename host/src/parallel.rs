@@ -22,14 +22,14 @@
 use crate::shared_sums::SharedSums;
 use crate::shared_vectors::SharedVectors;
 use crate::spin_barrier::SpinBarrier;
-use crate::work_sharing::{equal_ranges, force_ranges, Segments, BLOCKS_PER_WORKER};
+use crate::work_sharing::{equal_ranges, force_ranges, Footprints, Segments, BLOCKS_PER_WORKER};
 use polypack_core::error::Error;
 use polypack_core::{
     accumulate_forces, drift_particles, drift_wall, kick_velocities, kick_wall, ClassMap, Length,
     Model, NeighborList, Speed, StepReport, TopWall,
 };
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Mutex, RwLock};
 use std::thread;
 
@@ -47,6 +47,9 @@ pub struct Scratch {
     sums: SharedSums,
     /// Contact force on the top wall and its dashpot sum, from this worker's force blocks.
     wall: Mutex<(i64, i64)>,
+    /// The kick blocks where this worker's sums may be non-zero: the union of the
+    /// [`Footprints`] of the force blocks it took this step.
+    touched: Vec<AtomicU64>,
     /// The buffers of the kick blocks this worker owns (whoever kicks or drifts them).
     kicked: Vec<Mutex<Kicked>>,
     /// A particle of this worker's drift blocks moved more than half the skin.
@@ -83,6 +86,8 @@ struct Shared<'s, 'l> {
     neighbors: &'s mut NeighborList<'l>,
     /// The force blocks of the current neighbour list.
     force_blocks: Vec<Range<usize>>,
+    /// Where each force block adds its sums.
+    footprints: Footprints,
 }
 
 /// What the workers share besides the state: the blocks of the kick and drift phases and the
@@ -129,6 +134,10 @@ fn force_phase<C: ClassMap>(
     work: &Work<'_>,
     t: usize,
 ) -> Result<(), (usize, Error)> {
+    let touched = &work.scratch[t].touched;
+    for w in touched {
+        w.store(0, Ordering::Relaxed);
+    }
     let mut taken = 0;
     let mut blocks = work.force.taken_by(t);
     let wall = accumulate_forces(
@@ -141,6 +150,9 @@ fn force_phase<C: ClassMap>(
         || {
             let b = blocks.next()?;
             taken = b;
+            for (w, m) in touched.iter().zip(sh.footprints.of(b)) {
+                w.store(w.load(Ordering::Relaxed) | m, Ordering::Relaxed);
+            }
             sh.force_blocks.get(b).cloned()
         },
         &mut work.scratch[t].sums.adder(),
@@ -154,7 +166,7 @@ fn force_phase<C: ClassMap>(
 }
 
 /// Phase 2 for worker `t`: for each block it takes, takes every worker's sums over the block
-/// and kicks the block's velocities into the block's buffer.
+/// (where that worker added any) and kicks the block's velocities into the block's buffer.
 fn kick_phase<C: ClassMap>(
     model: &Model,
     classes: &C,
@@ -170,13 +182,22 @@ fn kick_phase<C: ClassMap>(
         k.new_v.resize(range.len(), [0; 3]);
         k.damp
             .resize(if model.damped() { range.len() } else { 0 }, 0);
-        for (w, sc) in work.scratch.iter().enumerate() {
+        let mut first = true;
+        for sc in work.scratch {
+            if sc.touched[b / 64].load(Ordering::Relaxed) & (1 << (b % 64)) == 0 {
+                continue;
+            }
             sc.sums
-                .take_forces(range.clone(), &mut k.new_v, w == 0)
+                .take_forces(range.clone(), &mut k.new_v, first)
                 .map_err(fail)?;
             sc.sums
-                .take_damp(range.clone(), &mut k.damp, w == 0)
+                .take_damp(range.clone(), &mut k.damp, first)
                 .map_err(fail)?;
+            first = false;
+        }
+        if first {
+            k.new_v.fill([0; 3]);
+            k.damp.fill(0);
         }
         kick_velocities(
             model,
@@ -325,8 +346,11 @@ pub fn run<C: ClassMap + Sync>(
     let threads = parts.scratch.len().max(1);
     let np = parts.positions.len();
     // From here on every kick phase leaves the sums zero; a failed step ends the call.
+    let kick_blocks = threads * BLOCKS_PER_WORKER;
     for sc in parts.scratch.iter_mut() {
         sc.sums.reset(np, model.damped());
+        sc.touched
+            .resize_with(kick_blocks.div_ceil(64), Default::default);
         sc.kicked.resize_with(BLOCKS_PER_WORKER, Default::default);
         *sc.moved.get_mut() = false;
     }
@@ -336,10 +360,11 @@ pub fn run<C: ClassMap + Sync>(
         wall: &mut *parts.wall,
         neighbors: &mut *parts.neighbors,
         force_blocks: Vec::new(),
+        footprints: Footprints::default(),
     });
     let work = Work {
         scratch: parts.scratch,
-        kick_blocks: equal_ranges(np, threads * BLOCKS_PER_WORKER),
+        kick_blocks: equal_ranges(np, kick_blocks),
         force: Segments::new(threads),
         kick: Segments::new(threads),
         drift: Segments::new(threads),
@@ -383,6 +408,9 @@ pub fn run<C: ClassMap + Sync>(
                 if rebuilt || sh.force_blocks.is_empty() {
                     sh.force_blocks =
                         force_ranges(sh.neighbors.offsets(), np, threads * BLOCKS_PER_WORKER);
+                    let list = &*sh.neighbors;
+                    sh.footprints =
+                        Footprints::new(&sh.force_blocks, kick_blocks, np, |i| list.neighbors(i));
                 }
                 Ok(rebuilt)
             })();

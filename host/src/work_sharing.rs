@@ -49,6 +49,60 @@ pub fn equal_ranges(n: usize, parts: usize) -> Vec<Range<usize>> {
         .collect()
 }
 
+/// The range of [`equal_ranges`]`(n, parts)` that holds particle `j < n`.
+pub fn equal_range_of(j: usize, n: usize, parts: usize) -> usize {
+    ((j + 1) * parts - 1) / n
+}
+
+/// For each force block, the kick blocks whose particles it adds sums to: its own particles
+/// and every list partner of them (a superset of the pairs in contact). A worker's sums are
+/// zero outside the footprints of the force blocks it took, so the kick phase skips them
+/// there: most of the other workers' sums over a worker's own blocks, since partners mostly
+/// lie nearby in the spatial storage order.
+#[derive(Debug, Default)]
+pub struct Footprints {
+    words: usize,
+    masks: Vec<u64>,
+}
+
+impl Footprints {
+    /// The footprints of `force_blocks` over `kick_blocks` equal ranges of `n` particles, with
+    /// `partners(i)` the list partners of particle `i`.
+    pub fn new<'a>(
+        force_blocks: &[Range<usize>],
+        kick_blocks: usize,
+        n: usize,
+        partners: impl Fn(usize) -> &'a [u32],
+    ) -> Self {
+        let words = kick_blocks.div_ceil(64);
+        let mut masks = vec![0u64; words * force_blocks.len()];
+        for (b, range) in force_blocks.iter().enumerate() {
+            let mask = &mut masks[b * words..(b + 1) * words];
+            let mut mark = |j: usize| {
+                let k = equal_range_of(j, n, kick_blocks);
+                mask[k / 64] |= 1 << (k % 64);
+            };
+            for i in range.clone() {
+                mark(i);
+                for &j in partners(i) {
+                    mark(j as usize);
+                }
+            }
+        }
+        Footprints { words, masks }
+    }
+
+    /// Words per footprint.
+    pub fn words(&self) -> usize {
+        self.words
+    }
+
+    /// The footprint of force block `b`: bit `k % 64` of word `k / 64` for kick block `k`.
+    pub fn of(&self, b: usize) -> &[u64] {
+        &self.masks[b * self.words..(b + 1) * self.words]
+    }
+}
+
 /// The blocks of one worker's segment not yet taken: `front..back`, packed in one atomic so
 /// the owner (from the front) and the others (from the back) never take the same block.
 #[derive(Debug, Default)]
@@ -188,6 +242,36 @@ mod tests {
         let r = equal_ranges(10, 4);
         assert_eq!(r, vec![0..2, 2..5, 5..7, 7..10]);
         assert!(equal_ranges(3, 8).iter().map(|r| r.len()).sum::<usize>() == 3);
+    }
+
+    /// `equal_range_of` names the range that holds each particle, for many sizes.
+    #[test]
+    fn equal_range_of_finds_the_range_of_every_particle() {
+        for n in 1..300 {
+            for parts in [1, 2, 3, 7, 64, 128, 500] {
+                for (k, r) in equal_ranges(n, parts).iter().enumerate() {
+                    for j in r.clone() {
+                        assert_eq!(equal_range_of(j, n, parts), k, "n {n} parts {parts} j {j}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// A footprint holds the block's own ranges and its partners' ranges, and nothing else.
+    #[test]
+    fn footprints_mark_own_and_partner_ranges_only() {
+        // 700 particles in 70 kick ranges of 10: two words per footprint.
+        let n = 700;
+        let partners: Vec<Vec<u32>> = (0..n)
+            .map(|i| if i == 5 { vec![695, 300] } else { vec![] })
+            .collect();
+        let f = Footprints::new(&[0..10, 10..700], 70, n, |i| &partners[i]);
+        assert_eq!(f.words(), 2);
+        // Block 0: its own range 0, and the ranges of 300 (30) and 695 (69).
+        assert_eq!(f.of(0), &[1 | 1 << 30, 1 << (69 - 64)]);
+        // Block 1: ranges 1..=69.
+        assert_eq!(f.of(1), &[!1u64, (1 << 6) - 1]);
     }
 
     fn cost_of(offsets: &[u32], r: Range<usize>) -> u64 {
