@@ -209,3 +209,111 @@ fn verlet_list_with_skin_survives_moves_below_half_the_skin() {
         }
     }
 }
+
+/// Storage for one neighbour list of `n` particles.
+struct ListStorage {
+    cell_start: Vec<u32>,
+    items: Vec<u32>,
+    of: Vec<u32>,
+    starts: Vec<u32>,
+    list: Vec<u32>,
+    reference: Vec<[Length; 3]>,
+}
+
+impl ListStorage {
+    fn new(case: &Case) -> Self {
+        let n = case.pos.len();
+        ListStorage {
+            cell_start: vec![0; case.model.grid_cells_needed(Length::from_num(200)) + 8],
+            items: vec![0; n],
+            of: vec![0; n],
+            starts: vec![0; n + 1],
+            list: vec![0; 64 * n],
+            reference: vec![[Length::ZERO; 3]; n],
+        }
+    }
+
+    fn list(&mut self) -> NeighborList<'_> {
+        NeighborList::new(NeighborBuffers {
+            cell_start: &mut self.cell_start,
+            cell_items: &mut self.items,
+            cell_of: &mut self.of,
+            list_start: &mut self.starts,
+            list: &mut self.list,
+            reference: &mut self.reference,
+            ids: &[],
+        })
+    }
+}
+
+/// A list searched in uneven parts (as the threads of the host search it) and put together
+/// has the same entries as the list built whole; parts that do not cover every particle in
+/// order are refused.
+#[test]
+fn a_list_searched_in_parts_equals_the_list_built_whole() {
+    for (alpha, n) in [(1.0, 400), (5.0, 300), (20.0, 200)] {
+        let case = random_case(alpha, n, 42, 0.2);
+        let classes = PerParticle(&case.classes);
+        let mut whole = ListStorage::new(&case);
+        let mut nl = whole.list();
+        nl.build(&case.model, &classes, &case.pos[..])
+            .expect("build");
+        let entries = nl.len(n);
+        let expect: Vec<Vec<u32>> = (0..n).map(|i| nl.neighbors(i).to_vec()).collect();
+
+        let mut parted = ListStorage::new(&case);
+        let mut nl = parted.list();
+        nl.bin(&case.model, &classes, &case.pos[..]).expect("bin");
+        assert!(!nl.state().valid(), "a binned list is not yet valid");
+        let cuts = [0, 1, n / 3, n / 3, n - 7, n];
+        let mut parts = Vec::new();
+        for w in cuts.windows(2) {
+            let range = w[0]..w[1];
+            let mut starts = vec![0u32; range.len() + 1];
+            // Room for a few entries only: the count says how many there are.
+            let mut out = vec![0u32; 3];
+            let count = nl.search(
+                &case.model,
+                &classes,
+                &case.pos[..],
+                range.clone(),
+                &mut starts,
+                &mut out,
+            );
+            out.resize(count, 0);
+            let again = nl.search(
+                &case.model,
+                &classes,
+                &case.pos[..],
+                range.clone(),
+                &mut starts,
+                &mut out,
+            );
+            assert_eq!(again, count);
+            parts.push((range, starts, out));
+        }
+        let shuffled = [&parts[1], &parts[0]]
+            .into_iter()
+            .chain(&parts[2..])
+            .map(|(r, s, o)| (r.clone(), &s[..], &o[..]));
+        assert!(
+            nl.install(&case.pos[..], shuffled).is_err(),
+            "parts out of order"
+        );
+        let missing = parts[..parts.len() - 1]
+            .iter()
+            .map(|(r, s, o)| (r.clone(), &s[..], &o[..]));
+        assert!(
+            nl.install(&case.pos[..], missing).is_err(),
+            "a part missing"
+        );
+        let all = parts.iter().map(|(r, s, o)| (r.clone(), &s[..], &o[..]));
+        nl.install(&case.pos[..], all).expect("install");
+        assert!(nl.state().valid());
+        assert_eq!(nl.len(n), entries, "alpha {alpha}");
+        for (i, e) in expect.iter().enumerate() {
+            assert_eq!(nl.neighbors(i), &e[..], "alpha {alpha} particle {i}");
+        }
+        assert_eq!(nl.reference(), &case.pos[..]);
+    }
+}

@@ -173,6 +173,38 @@ impl<'a> NeighborList<'a> {
         classes: &C,
         positions: &P,
     ) -> Result<(), Error> {
+        self.bin(model, classes, positions)?;
+        let n = positions.count();
+        let b = &mut self.bufs;
+        let grid = Grid {
+            st: &self.st,
+            cell_start: b.cell_start,
+            cell_items: b.cell_items,
+            ids: b.ids,
+        };
+        let count = grid.search(
+            model,
+            classes,
+            positions,
+            0..n,
+            &mut b.list_start[..=n],
+            b.list,
+        );
+        Self::check_len(Buffer::NeighborList, count, b.list.len())?;
+        self.finish(positions);
+        Ok(())
+    }
+
+    /// The first part of a build that threads share: checks the buffers and the positions and
+    /// bins every particle. The list is invalid until [`NeighborList::install`] has put in the
+    /// [`NeighborList::search`] results of every particle.
+    pub fn bin<C: ClassMap, P: Vectors<Length> + ?Sized>(
+        &mut self,
+        model: &Model,
+        classes: &C,
+        positions: &P,
+    ) -> Result<(), Error> {
+        self.st.valid = false;
         let n = positions.count();
         let b = &mut self.bufs;
         for (len, need) in [
@@ -267,9 +299,106 @@ impl<'a> NeighborList<'a> {
             starts[k] = starts[k - 1];
         }
         starts[0] = 0;
+        Ok(())
+    }
 
-        // Half list.
-        let ids = b.ids;
+    /// The half-list entries of the particles of `range`, after [`NeighborList::bin`] with the
+    /// same positions: `starts[k]` (`range.len() + 1` of them) is where particle
+    /// `range.start + k`'s entries start in `out`. Returns the number of entries; entries
+    /// beyond `out.len()` are counted but not written (call again with room for them). Any
+    /// split of the particles into ranges gives the same entries as [`NeighborList::build`].
+    pub fn search<C: ClassMap, P: Vectors<Length> + ?Sized>(
+        &self,
+        model: &Model,
+        classes: &C,
+        positions: &P,
+        range: core::ops::Range<usize>,
+        starts: &mut [u32],
+        out: &mut [u32],
+    ) -> usize {
+        let b = &self.bufs;
+        let grid = Grid {
+            st: &self.st,
+            cell_start: b.cell_start,
+            cell_items: b.cell_items,
+            ids: b.ids,
+        };
+        grid.search(model, classes, positions, range, starts, out)
+    }
+
+    /// Completes a shared build: puts the [`NeighborList::search`] results `parts` (each the
+    /// range it covers, its starts and its entries, in particle order, covering every
+    /// particle) into the list.
+    pub fn install<'p, P: Vectors<Length> + ?Sized>(
+        &mut self,
+        positions: &P,
+        parts: impl IntoIterator<Item = (core::ops::Range<usize>, &'p [u32], &'p [u32])>,
+    ) -> Result<(), Error> {
+        let n = positions.count();
+        let b = &mut self.bufs;
+        Self::check_len(Buffer::Particles, n + 1, b.list_start.len())?;
+        let mut next = 0usize;
+        let mut count = 0usize;
+        for (range, starts, entries) in parts {
+            let len = range.len();
+            if range.start != next || range.end > n || starts.len() < len + 1 {
+                return Err(Error::InvalidParameter {
+                    name: "neighbour search parts",
+                    allowed: "consecutive ranges from particle 0, each with its starts",
+                });
+            }
+            let found = starts[len] as usize;
+            let end = count + found;
+            Self::check_len(Buffer::NeighborList, end, b.list.len())?;
+            b.list[count..end].copy_from_slice(&entries[..found]);
+            for (dst, &s) in b.list_start[range].iter_mut().zip(&starts[..len]) {
+                *dst = (count + s as usize) as u32;
+            }
+            count = end;
+            next += len;
+        }
+        if next != n {
+            return Err(Error::InvalidParameter {
+                name: "neighbour search parts",
+                allowed: "consecutive ranges from particle 0, each with its starts",
+            });
+        }
+        b.list_start[n] = count as u32;
+        self.finish(positions);
+        Ok(())
+    }
+
+    /// Records the positions the list was built at and marks it valid.
+    fn finish<P: Vectors<Length> + ?Sized>(&mut self, positions: &P) {
+        let n = positions.count();
+        for (i, r) in self.bufs.reference[..n].iter_mut().enumerate() {
+            *r = positions.at(i);
+        }
+        self.st.valid = true;
+        self.st.builds += 1;
+    }
+}
+
+/// The binned particles, as the search reads them.
+struct Grid<'g> {
+    st: &'g ListState,
+    cell_start: &'g [u32],
+    cell_items: &'g [u32],
+    ids: &'g [u32],
+}
+
+impl Grid<'_> {
+    /// See [`NeighborList::search`].
+    fn search<C: ClassMap, P: Vectors<Length> + ?Sized>(
+        &self,
+        model: &Model,
+        classes: &C,
+        positions: &P,
+        range: core::ops::Range<usize>,
+        starts: &mut [u32],
+        out: &mut [u32],
+    ) -> usize {
+        let ids = self.ids;
         let owns = |i: usize, j: usize| {
             if ids.is_empty() {
                 j > i
@@ -277,10 +406,11 @@ impl<'a> NeighborList<'a> {
                 ids[j] > ids[i]
             }
         };
+        let z_lo = self.st.z_lo;
         let mut count = 0usize;
-        let cap = b.list.len();
-        for i in 0..n {
-            b.list_start[i] = count.min(u32::MAX as usize) as u32;
+        let cap = out.len();
+        for (k, i) in range.clone().enumerate() {
+            starts[k] = count.min(u32::MAX as usize) as u32;
             let ci = classes.class_of(i);
             let li = model.level_of[ci] as usize;
             let xi = &positions.at(i);
@@ -297,9 +427,11 @@ impl<'a> NeighborList<'a> {
                     for iy in rx_iter(ry, g.n[1]) {
                         for ix in rx_iter(rx, g.n[0]) {
                             let cell = g.offset + ((iz * g.n[1] + iy) * g.n[0] + ix) as usize;
-                            let (s, e) =
-                                (b.cell_start[cell] as usize, b.cell_start[cell + 1] as usize);
-                            for &j in &b.cell_items[s..e] {
+                            let (s, e) = (
+                                self.cell_start[cell] as usize,
+                                self.cell_start[cell + 1] as usize,
+                            );
+                            for &j in &self.cell_items[s..e] {
                                 let j = j as usize;
                                 if l == li && !owns(i, j) {
                                     continue;
@@ -308,7 +440,7 @@ impl<'a> NeighborList<'a> {
                                 let d = separation(xi, &positions.at(j), model.box_len);
                                 if norm2(&d) < model.cutoff2[ci][cj] {
                                     if count < cap {
-                                        b.list[count] = j as u32;
+                                        out[count] = j as u32;
                                     }
                                     count += 1;
                                 }
@@ -318,14 +450,8 @@ impl<'a> NeighborList<'a> {
                 }
             }
         }
-        Self::check_len(Buffer::NeighborList, count, cap)?;
-        b.list_start[n] = count as u32;
-        for (i, r) in b.reference[..n].iter_mut().enumerate() {
-            *r = positions.at(i);
-        }
-        self.st.valid = true;
-        self.st.builds += 1;
-        Ok(())
+        starts[range.len()] = count.min(u32::MAX as usize) as u32;
+        count
     }
 }
 

@@ -19,6 +19,8 @@
 //! here, more than a step of 3000 spheres) and meet at a spinning barrier (a sleeping one
 //! costs tens of microseconds per wake-up).
 
+mod rebuild;
+
 use crate::shared_sums::SharedSums;
 use crate::shared_vectors::SharedVectors;
 use crate::spin_barrier::SpinBarrier;
@@ -52,6 +54,8 @@ pub struct Scratch {
     touched: Vec<AtomicU64>,
     /// The buffers of the kick blocks this worker owns (whoever kicks or drifts them).
     kicked: Vec<Mutex<Kicked>>,
+    /// The lists of the search blocks this worker owns (the kick blocks' particles).
+    found: Vec<Mutex<rebuild::Found>>,
     /// A particle of this worker's drift blocks moved more than half the skin.
     moved: AtomicBool,
 }
@@ -90,20 +94,28 @@ struct Shared<'s, 'l> {
     footprints: Footprints,
 }
 
-/// What the workers share besides the state: the blocks of the kick and drift phases and the
-/// segments every phase takes them from.
+/// What the workers share besides the state: the blocks of the kick, drift and search phases
+/// and the segments every phase takes them from.
 struct Work<'a> {
     scratch: &'a [Scratch],
     kick_blocks: Vec<Range<usize>>,
     force: Segments,
     kick: Segments,
     drift: Segments,
+    search: Segments,
 }
 
 impl Work<'_> {
     /// The buffer of kick block `b` (it lives in the scratch of the block's owner).
     fn kicked(&self, b: usize) -> Result<std::sync::MutexGuard<'_, Kicked>, Error> {
         self.scratch[b / BLOCKS_PER_WORKER].kicked[b % BLOCKS_PER_WORKER]
+            .lock()
+            .map_err(|_| WORKER_PANICKED)
+    }
+
+    /// The list of search block `b` (in the scratch of the block's owner).
+    fn found(&self, b: usize) -> Result<std::sync::MutexGuard<'_, rebuild::Found>, Error> {
+        self.scratch[b / BLOCKS_PER_WORKER].found[b % BLOCKS_PER_WORKER]
             .lock()
             .map_err(|_| WORKER_PANICKED)
     }
@@ -265,6 +277,14 @@ fn finish_step(
     })
 }
 
+/// The force blocks of a new list, and their footprints.
+fn split_work(sh: &mut Shared<'_, '_>, np: usize, threads: usize, kick_blocks: usize) {
+    // The force blocks split the list's entries, which change only in a rebuild.
+    sh.force_blocks = force_ranges(sh.neighbors.offsets(), np, threads * BLOCKS_PER_WORKER);
+    let list = &*sh.neighbors;
+    sh.footprints = Footprints::new(&sh.force_blocks, kick_blocks, np, |i| list.neighbors(i));
+}
+
 /// Records a worker's error in its own slot, keeping the smallest key.
 fn record(slot: &Failure, r: Result<(), (usize, Error)>) {
     if let Err((key, e)) = r {
@@ -352,6 +372,7 @@ pub fn run<C: ClassMap + Sync>(
         sc.touched
             .resize_with(kick_blocks.div_ceil(64), Default::default);
         sc.kicked.resize_with(BLOCKS_PER_WORKER, Default::default);
+        sc.found.resize_with(BLOCKS_PER_WORKER, Default::default);
         *sc.moved.get_mut() = false;
     }
     let shared = RwLock::new(Shared {
@@ -368,20 +389,38 @@ pub fn run<C: ClassMap + Sync>(
         force: Segments::new(threads),
         kick: Segments::new(threads),
         drift: Segments::new(threads),
+        search: Segments::new(threads),
     };
     let barrier = SpinBarrier::new(threads);
     let stop = AtomicBool::new(false);
     // Set by worker 0 before the drift phase: the step succeeded, commit it.
     let commit = AtomicBool::new(false);
+    // Set by worker 0 before the step: the list is rebuilt first (the particles are binned).
+    let rebuilding = AtomicBool::new(false);
+    // Set by worker 0 after a rebuild's search phase: the new list is in, go on with the step.
+    let listed = AtomicBool::new(false);
     let failures: Vec<Failure> = (0..threads).map(|_| Mutex::new(None)).collect();
     let outcome = thread::scope(|s| {
         for t in 1..threads {
             let (shared, work, barrier, stop, commit, failure) =
                 (&shared, &work, &barrier, &stop, &commit, &failures[t]);
+            let (rebuilding, listed) = (&rebuilding, &listed);
             s.spawn(move || loop {
                 barrier.wait(); // worker 0 has prepared the step
                 if stop.load(Ordering::Acquire) {
                     break;
+                }
+                if rebuilding.load(Ordering::Acquire) {
+                    let r = match shared.read() {
+                        Ok(sh) => rebuild::search_phase(model, classes, &sh, work, t),
+                        Err(_) => Err(WORKER_PANICKED),
+                    };
+                    record(failure, r.map_err(|e| (0, e)));
+                    barrier.wait(); // every block is searched
+                    barrier.wait(); // worker 0 has put the list together
+                    if !listed.load(Ordering::Acquire) {
+                        continue;
+                    }
                 }
                 worker_step(
                     model,
@@ -403,16 +442,14 @@ pub fn run<C: ClassMap + Sync>(
                 let mut sh = shared.write().map_err(|_| WORKER_PANICKED)?;
                 let sh = &mut *sh;
                 apply_moves(sh, work.scratch);
-                let rebuilt = sh.neighbors.ensure(model, classes, &sh.positions)?;
-                // The force blocks split the list's entries, which change only in a rebuild.
-                if rebuilt || sh.force_blocks.is_empty() {
-                    sh.force_blocks =
-                        force_ranges(sh.neighbors.offsets(), np, threads * BLOCKS_PER_WORKER);
-                    let list = &*sh.neighbors;
-                    sh.footprints =
-                        Footprints::new(&sh.force_blocks, kick_blocks, np, |i| list.neighbors(i));
+                if sh.neighbors.state().valid() {
+                    if sh.force_blocks.is_empty() {
+                        split_work(sh, np, threads, kick_blocks);
+                    }
+                    return Ok(false);
                 }
-                Ok(rebuilt)
+                sh.neighbors.bin(model, classes, &sh.positions)?;
+                Ok(true)
             })();
             let rebuilt = match prepared {
                 Ok(r) => r,
@@ -421,10 +458,34 @@ pub fn run<C: ClassMap + Sync>(
                     break;
                 }
             };
-            for segments in [&work.force, &work.kick, &work.drift] {
+            for segments in [&work.force, &work.kick, &work.drift, &work.search] {
                 segments.refill();
             }
+            rebuilding.store(rebuilt, Ordering::Release);
+            // No early return from here to the step's last barrier (or, in a rebuild, to the
+            // barrier after the list is put together): the workers must not be left waiting.
             barrier.wait();
+            if rebuilt {
+                let r = match shared.read() {
+                    Ok(sh) => rebuild::search_phase(model, classes, &sh, &work, 0),
+                    Err(_) => Err(WORKER_PANICKED),
+                };
+                record(&failures[0], r.map_err(|e| (0, e)));
+                barrier.wait();
+                let installed = match (first_failure(&failures), shared.write()) {
+                    (Some(e), _) => Err(e),
+                    (None, Err(_)) => Err(WORKER_PANICKED),
+                    (None, Ok(mut sh)) => rebuild::install(&mut sh, &work).map(|()| {
+                        split_work(&mut sh, np, threads, kick_blocks);
+                    }),
+                };
+                listed.store(installed.is_ok(), Ordering::Release);
+                barrier.wait();
+                if let Err(e) = installed {
+                    last = Err(e);
+                    break;
+                }
+            }
             let mut report = Err(WORKER_PANICKED);
             worker_step(
                 model,
