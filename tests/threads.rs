@@ -58,3 +58,43 @@ fn a_failing_step_reports_the_same_error_on_any_number_of_threads() {
         }
     }
 }
+
+/// Particles pushed past the speed limit in the kick (gravity on particles already at the
+/// limit), in blocks far apart: every thread count reports the lowest one, as one thread does,
+/// and leaves the state as it was.
+#[test]
+fn a_step_failing_in_the_kick_reports_the_same_error_on_any_number_of_threads() {
+    let scene = Scene {
+        gravity: 1.0,
+        ..Scene::default()
+    };
+    let pos = stack(&[]);
+    let limit = scene.model().speed_limit().to_num::<f64>();
+    for fast in [vec![390, 17], vec![250, 120, 399]] {
+        let mut vel = vec![[0.0; 3]; pos.len()];
+        for &i in &fast {
+            // Half a gravity kick (g dt = 0.01) below the limit: the next kick crosses it.
+            vel[i][2] = -(limit - 0.005);
+        }
+        let run = |threads: usize| {
+            let mut sim = scene.sim(vec![], &pos, &vel, 4.5);
+            sim.set_threads(threads);
+            let before = sim.velocities.clone();
+            let r = sim.run(3).map(|_| ());
+            assert_eq!(
+                sim.velocities, before,
+                "{threads} threads: the state is left as it was"
+            );
+            r
+        };
+        let serial = run(1);
+        let lowest = *fast.iter().min().expect("a fast particle");
+        assert!(
+            matches!(serial, Err(Error::BlowUp { particle, .. }) if particle == lowest),
+            "{fast:?}: {serial:?}"
+        );
+        for threads in [2, 3, 4] {
+            assert_eq!(run(threads), serial, "{fast:?}, {threads} threads");
+        }
+    }
+}
