@@ -97,7 +97,13 @@ fuzz_target!(|m: Moves| -> Corpus {
             continue;
         }
         let new_v: Vec<[i64; 3]> = (0..n).map(|i| step[i % step.len()].map(to_speed)).collect();
-        let moved = drift_particles(&model, &new_v, &mut velocities, &mut pos, nl.reference());
+        let moved = drift_particles(
+            &model,
+            &new_v,
+            &mut velocities[..],
+            &mut pos[..],
+            nl.reference(),
+        );
         // Independently: has any particle gone more than half the skin (minimum image)?
         let far = pos.iter().zip(nl.reference()).any(|(x, r)| {
             let mut d2 = 0i128;
