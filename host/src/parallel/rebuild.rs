@@ -31,6 +31,11 @@ pub(super) fn search_phase<C: ClassMap>(
         let mut f = work.found(b)?;
         let f = &mut *f;
         f.starts.resize(range.len() + 1, 0);
+        if f.entries.is_empty() {
+            // The room the whole list starts with (`Simulation::new`): 8 entries per particle,
+            // so a first rebuild searches once.
+            f.entries.resize(8 * range.len() + 64, 0);
+        }
         let search = |f: &mut Found| {
             list.search(
                 model,
