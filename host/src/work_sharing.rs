@@ -54,6 +54,12 @@ pub fn equal_range_of(j: usize, n: usize, parts: usize) -> usize {
     ((j + 1) * parts - 1) / n
 }
 
+/// Where kick block `k` sits in a block mask ([`Footprints::of`], a worker's touched blocks):
+/// the word and the bit in it.
+pub fn mask_bit(k: usize) -> (usize, u64) {
+    (k / 64, 1 << (k % 64))
+}
+
 /// For each force block, the kick blocks whose particles it adds sums to: its own particles
 /// and every list partner of them (a superset of the pairs in contact). A worker's sums are
 /// zero outside the footprints of the force blocks it took, so the kick phase skips them
@@ -79,8 +85,8 @@ impl Footprints {
         for (b, range) in force_blocks.iter().enumerate() {
             let mask = &mut masks[b * words..(b + 1) * words];
             let mut mark = |j: usize| {
-                let k = equal_range_of(j, n, kick_blocks);
-                mask[k / 64] |= 1 << (k % 64);
+                let (word, bit) = mask_bit(equal_range_of(j, n, kick_blocks));
+                mask[word] |= bit;
             };
             for i in range.clone() {
                 mark(i);
@@ -92,12 +98,7 @@ impl Footprints {
         Footprints { words, masks }
     }
 
-    /// Words per footprint.
-    pub fn words(&self) -> usize {
-        self.words
-    }
-
-    /// The footprint of force block `b`: bit `k % 64` of word `k / 64` for kick block `k`.
+    /// The footprint of force block `b`, a mask of kick blocks (see [`mask_bit`]).
     pub fn of(&self, b: usize) -> &[u64] {
         &self.masks[b * self.words..(b + 1) * self.words]
     }
@@ -267,7 +268,7 @@ mod tests {
             .map(|i| if i == 5 { vec![695, 300] } else { vec![] })
             .collect();
         let f = Footprints::new(&[0..10, 10..700], 70, n, |i| &partners[i]);
-        assert_eq!(f.words(), 2);
+        assert_eq!(f.of(0).len(), 2);
         // Block 0: its own range 0, and the ranges of 300 (30) and 695 (69).
         assert_eq!(f.of(0), &[1 | 1 << 30, 1 << (69 - 64)]);
         // Block 1: ranges 1..=69.

@@ -24,7 +24,9 @@ mod rebuild;
 use crate::shared_sums::SharedSums;
 use crate::shared_vectors::SharedVectors;
 use crate::spin_barrier::SpinBarrier;
-use crate::work_sharing::{equal_ranges, force_ranges, Footprints, Segments, BLOCKS_PER_WORKER};
+use crate::work_sharing::{
+    equal_ranges, force_ranges, mask_bit, Footprints, Segments, BLOCKS_PER_WORKER,
+};
 use polypack_core::error::Error;
 use polypack_core::{
     accumulate_forces, drift_particles, drift_wall, kick_velocities, kick_wall, ClassMap, Length,
@@ -196,7 +198,8 @@ fn kick_phase<C: ClassMap>(
             .resize(if model.damped() { range.len() } else { 0 }, 0);
         let mut first = true;
         for sc in work.scratch {
-            if sc.touched[b / 64].load(Ordering::Relaxed) & (1 << (b % 64)) == 0 {
+            let (word, bit) = mask_bit(b);
+            if sc.touched[word].load(Ordering::Relaxed) & bit == 0 {
                 continue;
             }
             sc.sums
