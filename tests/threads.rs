@@ -1,5 +1,6 @@
 //! Stepping on several threads, where the golden scenes do not reach: the error a failing step
-//! reports, whatever thread meets it first, and the work sharing under uneven load.
+//! reports, whatever thread meets it first, the steps after it, and many short calls with
+//! the caller's edits between them.
 
 use crate::support::Scene;
 use polypack_core::Error;
@@ -85,16 +86,86 @@ fn a_step_failing_in_the_kick_reports_the_same_error_on_any_number_of_threads() 
                 sim.velocities, before,
                 "{threads} threads: the state is left as it was"
             );
-            r
+            // The caller slows the particles down and goes on: the failed step's sums,
+            // which the threaded step keeps between calls, must not leak into the next.
+            for &i in &fast {
+                sim.velocities[i][2] = polypack_core::Speed::ZERO;
+            }
+            sim.run(3).expect("steps after the fix");
+            (r, sim.positions, sim.velocities)
         };
-        let serial = run(1);
+        let (serial, after_x, after_v) = run(1);
         let lowest = *fast.iter().min().expect("a fast particle");
         assert!(
             matches!(serial, Err(Error::BlowUp { particle, .. }) if particle == lowest),
             "{fast:?}: {serial:?}"
         );
         for threads in [2, 3, 4] {
-            assert_eq!(run(threads), serial, "{fast:?}, {threads} threads");
+            let (r, x, v) = run(threads);
+            assert_eq!(r, serial, "{fast:?}, {threads} threads");
+            assert!(
+                x == after_x && v == after_v,
+                "{fast:?}, {threads} threads: the steps after the fix differ"
+            );
+        }
+    }
+}
+
+/// The threaded step keeps its threads, its copy of the state and the cut of the force work
+/// between `run` calls: calls of uneven lengths, with the state edited, the list rebuilt
+/// and the particles re-sorted between and within them, give one thread's bits after every
+/// call, on 2 and 3 threads. The scene is compacted first (as the golden α = 3 scene), so
+/// that forces cross the blocks of the work sharing.
+#[test]
+fn short_calls_with_edits_between_them_give_the_same_bits_on_any_number_of_threads() {
+    use polypack_host::packing::{setup, Numerics};
+    use polypack_host::scene::Physics;
+    let physics = Physics {
+        damping: 1500.0,
+        ..Physics::default()
+    };
+    let num = Numerics {
+        damping_ratio_cap: 1.0,
+        wall_speed_cap: 0.0,
+        ..Numerics::default()
+    };
+    let mut dense = setup(&physics, 3.0, 300, 1, &num).expect("setup");
+    dense.sim.run(40_000).expect("compaction");
+    let contacts = dense.sim.census().expect("census").totals.pairs;
+    assert!(contacts >= 150, "only {contacts} contacts");
+    let calls = [1u64, 7, 2, 40, 1, 13, 300, 5, 900, 3, 250];
+    let trace = |threads: usize| {
+        let mut sim = dense.sim.clone();
+        sim.set_threads(threads);
+        let builds = sim.builds();
+        let mut states = Vec::new();
+        for (k, &n) in calls.iter().enumerate() {
+            sim.run(n).expect("steps");
+            states.push((sim.positions.clone(), sim.velocities.clone(), sim.wall));
+            match k {
+                // An edit the caller makes between calls: the next call must step it.
+                2 => {
+                    let v = &mut sim.velocities[17];
+                    v[0] = -v[0];
+                    sim.positions[3][2] += polypack_core::Length::from_num(0.01);
+                    sim.invalidate();
+                }
+                4 => sim.rebuild_neighbors().expect("rebuild"),
+                _ => {}
+            }
+        }
+        (states, sim.builds() - builds)
+    };
+    let (serial, builds) = trace(1);
+    let steps: u64 = calls.iter().sum();
+    assert!(
+        builds >= 4 && steps > polypack_host::storage_order::SORT_EVERY,
+        "the calls must rebuild ({builds} builds) and re-sort ({steps} steps)"
+    );
+    for threads in [2, 3] {
+        let (states, _) = trace(threads);
+        for (k, (a, b)) in serial.iter().zip(&states).enumerate() {
+            assert!(a == b, "{threads} threads differ after call {k}");
         }
     }
 }

@@ -43,15 +43,11 @@ pub struct SharedVectors<T> {
 }
 
 impl<T: RawBits> SharedVectors<T> {
-    /// A shared copy of `v`.
-    pub fn new(v: &[[T; 3]]) -> Self {
-        SharedVectors {
-            items: v
-                .iter()
-                .map(|x| x.map(|c| AtomicI64::new(c.raw())))
-                .collect(),
-            kind: PhantomData,
-        }
+    /// Makes room for `n` particles (new ones zero), keeping the buffer otherwise: the
+    /// threaded step keeps its copy of the state between calls, so its pages stay mapped and
+    /// each worker's part stays in its core's cache.
+    pub fn resize(&mut self, n: usize) {
+        self.items.resize_with(n, Default::default);
     }
 
     /// The particles of `range`, to read and write in place (each thread its own range).
@@ -62,10 +58,28 @@ impl<T: RawBits> SharedVectors<T> {
         }
     }
 
-    /// Copies everything back into `out` (as long as `self`).
-    pub fn copy_to(&self, out: &mut [[T; 3]]) {
-        for (x, a) in out.iter_mut().zip(&self.items) {
+    /// Stores `v` into the particles from `start` on.
+    pub fn load(&self, start: usize, v: &[[T; 3]]) {
+        for (a, x) in self.items[start..].iter().zip(v) {
+            for (c, x) in a.iter().zip(x) {
+                c.store(x.raw(), Ordering::Relaxed);
+            }
+        }
+    }
+
+    /// Copies the particles from `start` on into `out`.
+    pub fn copy_to(&self, start: usize, out: &mut [[T; 3]]) {
+        for (x, a) in out.iter_mut().zip(&self.items[start..]) {
             *x = read(a);
+        }
+    }
+}
+
+impl<T> Default for SharedVectors<T> {
+    fn default() -> Self {
+        SharedVectors {
+            items: Vec::new(),
+            kind: PhantomData,
         }
     }
 }
@@ -123,7 +137,12 @@ mod tests {
         let v: Vec<[Length; 3]> = (0..5)
             .map(|i| [i, -i, 7 * i].map(|b| Length::from_bits(b << 30)))
             .collect();
-        let s = SharedVectors::new(&v);
+        let mut s = SharedVectors::default();
+        s.resize(3);
+        s.resize(5);
+        s.load(1, &v[1..]);
+        assert_eq!(s.at(0), [Length::ZERO; 3]);
+        s.load(0, &v[..1]);
         assert_eq!(s.count(), 5);
         assert_eq!(s.at(3), v[3]);
         let w = [Length::from_bits(42); 3];
@@ -132,10 +151,10 @@ mod tests {
         assert_eq!(c.at(1), v[3]);
         c.set(1, w);
         assert_eq!(s.at(3), w);
-        let mut all = vec![[Length::ZERO; 3]; 5];
-        s.copy_to(&mut all);
-        assert_eq!(all[..3], v[..3]);
-        assert_eq!(all[3], w);
-        assert_eq!(all[4], v[4]);
+        let mut all = vec![[Length::ZERO; 3]; 4];
+        s.copy_to(1, &mut all);
+        assert_eq!(all[..2], v[1..3]);
+        assert_eq!(all[2], w);
+        assert_eq!(all[3], v[4]);
     }
 }

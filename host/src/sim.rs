@@ -39,7 +39,8 @@ pub struct Simulation {
     list: Vec<u32>,
     reference: Vec<[Length; 3]>,
     list_state: ListState,
-    scratch: Vec<crate::parallel::Scratch>,
+    /// The threaded step, when stepping on more than one thread.
+    engine: Option<crate::parallel::Engine>,
     /// The id of the particle at each storage place (empty before the first sort: the
     /// identity). The neighbour buffers index particles by storage place.
     order: Vec<u32>,
@@ -86,7 +87,7 @@ impl Simulation {
             reference: vec![[Length::ZERO; 3]; n],
             positions,
             list_state: ListState::default(),
-            scratch: Vec::new(),
+            engine: None,
             order: Vec::new(),
             next_sort: 0,
         }
@@ -94,18 +95,14 @@ impl Simulation {
 
     /// Threads the step runs on.
     pub fn threads(&self) -> usize {
-        self.scratch.len().max(1)
+        self.engine.as_ref().map_or(1, |e| e.threads())
     }
 
     /// Steps on `threads` threads from now on (1: the core's single-threaded step). The
     /// results are the same bits for any number.
     pub fn set_threads(&mut self, threads: usize) {
         let t = threads.max(1);
-        self.scratch = if t > 1 {
-            vec![crate::parallel::Scratch::default(); t]
-        } else {
-            Vec::new()
-        };
+        self.engine = (t > 1).then(|| crate::parallel::Engine::new(t));
     }
 
     /// Number of particles.
@@ -342,16 +339,14 @@ impl Simulation {
                     neighbors,
                 };
                 let mut r = Ok(report);
-                if self.scratch.len() > 1 {
+                if let Some(engine) = &mut self.engine {
                     let mut parts = crate::parallel::Parts {
                         positions: &mut *state.positions,
                         velocities: &mut *state.velocities,
                         wall: &mut *state.wall,
                         neighbors: &mut ws.neighbors,
-                        scratch: &mut self.scratch,
                     };
-                    let (k, result) =
-                        crate::parallel::run(&self.model, classes, &mut parts, n - done);
+                    let (k, result) = engine.run(&self.model, classes, &mut parts, n - done);
                     done += k;
                     self.steps += k;
                     match result {

@@ -10,7 +10,7 @@
 //! variable.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Condvar, Mutex, PoisonError};
+use std::sync::{Condvar, Mutex, OnceLock, PoisonError};
 
 /// Busy-spin iterations before a waiter starts yielding (about 100 µs): longer spins cost
 /// oversubscribed runs (tests on 4 threads of 2 cores) a spin per barrier.
@@ -33,13 +33,19 @@ pub struct SpinBarrier {
     wake: Condvar,
 }
 
+/// The CPUs this process may run on, asked once: asking reads the affinity mask and the
+/// cgroup quota (15–70 µs here), a part of every threaded `run` call.
+fn cores() -> usize {
+    static CORES: OnceLock<usize> = OnceLock::new();
+    *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
 impl SpinBarrier {
     /// A barrier for `threads` threads (at least one).
     pub fn new(threads: usize) -> Self {
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
         SpinBarrier {
             threads: threads.max(1),
-            yields: if threads <= cores { YIELDS } else { 0 },
+            yields: if threads <= cores() { YIELDS } else { 0 },
             arrived: AtomicUsize::new(0),
             generation: AtomicUsize::new(0),
             lock: Mutex::new(()),

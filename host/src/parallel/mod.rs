@@ -15,9 +15,14 @@
 //!
 //! Between steps worker 0 rebuilds the neighbour list when a particle moved far. Integer
 //! addition is associative, so the sums, and everything after them, are the same bits for
-//! any number of threads. Workers live for one [`run`] call (spawning a thread costs ~0.4 ms
-//! here, more than a step of 3000 spheres) and meet at a spinning barrier (a sleeping one
-//! costs tens of microseconds per wake-up).
+//! any number of threads. Workers meet at a spinning barrier (a sleeping one costs tens of
+//! microseconds per wake-up).
+//!
+//! The [`Engine`] keeps the worker threads (a `rayon-core` pool: spawning a thread costs
+//! ~0.2 ms here, ~8 % of a 2-thread step of 27,000 spheres), its copy of the state, the
+//! sums and the cut of the force work between calls. So a call of a few steps, as a bench or
+//! a protocol checking often makes, costs little more than its steps: at 27,000 spheres
+//! the 2-thread call's own cost went from ~1.4 ms to ~0.75 ms (`run(1)` against `run(20)`).
 
 mod rebuild;
 
@@ -35,7 +40,6 @@ use polypack_core::{
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Mutex, RwLock};
-use std::thread;
 
 /// A kick block's new velocities and dashpot sums, from the kick phase to the drift phase.
 #[derive(Debug, Clone, Default)]
@@ -44,9 +48,66 @@ struct Kicked {
     damp: Vec<i64>,
 }
 
-/// Per-worker buffers, kept between [`run`] calls so steady stepping allocates nothing.
+/// The threaded step's buffers, kept between [`Engine::run`] calls: a call of a few steps
+/// then neither allocates (fresh pages cost faults) nor recomputes what only a rebuild
+/// changes, and each worker finds its part of the state in its core's cache.
+#[derive(Debug)]
+pub struct Engine {
+    /// The threads of workers 1, 2, ..., started at the first call.
+    pool: Option<rayon_core::ThreadPool>,
+    /// One scratch per worker.
+    scratch: Vec<Scratch>,
+    /// The workers' copy of the particle centres.
+    positions: SharedVectors<Length>,
+    /// The workers' copy of the velocities.
+    velocities: SharedVectors<Speed>,
+    /// How the current neighbour list's force work is cut.
+    split: Split,
+    /// Particles and damping the sums are zero for: every successful step leaves them zero,
+    /// so only a call after a failed one (or a new size) clears them.
+    sums_zero_for: Option<(usize, bool)>,
+}
+
+impl Engine {
+    /// An engine of `threads` workers (at least 2; one thread is the core's own step).
+    pub fn new(threads: usize) -> Self {
+        Engine {
+            pool: None,
+            scratch: (0..threads.max(2)).map(|_| Scratch::default()).collect(),
+            positions: SharedVectors::default(),
+            velocities: SharedVectors::default(),
+            split: Split::default(),
+            sums_zero_for: None,
+        }
+    }
+
+    /// Workers (the caller's thread among them).
+    pub fn threads(&self) -> usize {
+        self.scratch.len()
+    }
+}
+
+impl Clone for Engine {
+    /// A fresh engine of as many workers: the buffers are scratch.
+    fn clone(&self) -> Self {
+        Engine::new(self.threads())
+    }
+}
+
+/// The force blocks of a neighbour list and their footprints.
 #[derive(Debug, Default)]
-pub struct Scratch {
+struct Split {
+    /// The list they were made for: its build count and particle count.
+    list: Option<(u64, usize)>,
+    /// Ranges of about equal force work.
+    force_blocks: Vec<Range<usize>>,
+    /// Where each force block adds its sums.
+    footprints: Footprints,
+}
+
+/// Per-worker buffers.
+#[derive(Debug, Default)]
+struct Scratch {
     /// What this worker adds up in the force phase.
     sums: SharedSums,
     /// Contact force on the top wall and its dashpot sum, from this worker's force blocks.
@@ -62,12 +123,6 @@ pub struct Scratch {
     moved: AtomicBool,
 }
 
-impl Clone for Scratch {
-    fn clone(&self) -> Self {
-        Scratch::default()
-    }
-}
-
 /// Everything the steps touch.
 #[derive(Debug)]
 pub struct Parts<'s, 'l> {
@@ -79,21 +134,16 @@ pub struct Parts<'s, 'l> {
     pub wall: &'s mut TopWall,
     /// The neighbour list.
     pub neighbors: &'s mut NeighborList<'l>,
-    /// One scratch per worker.
-    pub scratch: &'s mut [Scratch],
 }
 
 /// The state as the workers see it. The particles' arrays are written block by block in the
 /// drift phase; the rest by worker 0 only while the others wait.
 struct Shared<'s, 'l> {
-    positions: SharedVectors<Length>,
-    velocities: SharedVectors<Speed>,
+    positions: &'s SharedVectors<Length>,
+    velocities: &'s SharedVectors<Speed>,
     wall: &'s mut TopWall,
     neighbors: &'s mut NeighborList<'l>,
-    /// The force blocks of the current neighbour list.
-    force_blocks: Vec<Range<usize>>,
-    /// Where each force block adds its sums.
-    footprints: Footprints,
+    split: &'s mut Split,
 }
 
 /// What the workers share besides the state: the blocks of the kick, drift and search phases
@@ -135,6 +185,12 @@ const WORKER_PANICKED: Error = Error::Overflow {
     particle: usize::MAX,
 };
 
+/// The worker threads could not be started.
+const NO_THREADS: Error = Error::Overflow {
+    quantity: "worker threads to start",
+    particle: usize::MAX,
+};
+
 fn sum_overflow(quantity: &'static str, particle: usize) -> Error {
     Error::Overflow { quantity, particle }
 }
@@ -157,17 +213,17 @@ fn force_phase<C: ClassMap>(
     let wall = accumulate_forces(
         model,
         classes,
-        &sh.positions,
-        &sh.velocities,
+        sh.positions,
+        sh.velocities,
         sh.wall,
         sh.neighbors,
         || {
             let b = blocks.next()?;
             taken = b;
-            for (w, m) in touched.iter().zip(sh.footprints.of(b)) {
+            for (w, m) in touched.iter().zip(sh.split.footprints.of(b)) {
                 w.store(w.load(Ordering::Relaxed) | m, Ordering::Relaxed);
             }
-            sh.force_blocks.get(b).cloned()
+            sh.split.force_blocks.get(b).cloned()
         },
         &mut work.scratch[t].sums.adder(),
     )
@@ -280,12 +336,18 @@ fn finish_step(
     })
 }
 
-/// The force blocks of a new list, and their footprints.
+/// Cuts the force work of the current (valid) list, unless it is cut already: the force
+/// blocks split the list's entries, which change only in a rebuild.
 fn split_work(sh: &mut Shared<'_, '_>, np: usize, threads: usize, kick_blocks: usize) {
-    // The force blocks split the list's entries, which change only in a rebuild.
-    sh.force_blocks = force_ranges(sh.neighbors.offsets(), np, threads * BLOCKS_PER_WORKER);
+    let key = Some((sh.neighbors.state().builds(), np));
+    if sh.split.list == key {
+        return;
+    }
     let list = &*sh.neighbors;
-    sh.footprints = Footprints::new(&sh.force_blocks, kick_blocks, np, |i| list.neighbors(i));
+    let split = &mut *sh.split;
+    split.force_blocks = force_ranges(list.offsets(), np, threads * BLOCKS_PER_WORKER);
+    split.footprints = Footprints::new(&split.force_blocks, kick_blocks, np, |i| list.neighbors(i));
+    split.list = key;
 }
 
 /// Records a worker's error in its own slot, keeping the smallest key.
@@ -320,18 +382,15 @@ fn first_failure(slots: &[Failure]) -> Option<Error> {
 /// The steady part of worker `t`'s step, after worker 0 has prepared it: the force and kick
 /// phases, then (once worker 0 has checked the step and set `commit`) the drift phase.
 /// Every worker passes the same four barriers whatever fails, so none is left waiting.
-#[allow(clippy::too_many_arguments)]
 fn worker_step<C: ClassMap>(
     model: &Model,
     classes: &C,
-    shared: &RwLock<Shared<'_, '_>>,
-    work: &Work<'_>,
-    barrier: &SpinBarrier,
-    failure: &Failure,
-    commit: &AtomicBool,
+    crew: &Crew<'_, '_, '_>,
     between: impl FnOnce(),
     t: usize,
 ) {
+    let (shared, work, barrier, failure) =
+        (&crew.shared, &crew.work, &crew.barrier, &crew.failures[t]);
     let r = match shared.read() {
         Ok(sh) => force_phase(model, classes, &sh, work, t),
         Err(_) => Err((0, WORKER_PANICKED)),
@@ -346,7 +405,7 @@ fn worker_step<C: ClassMap>(
     barrier.wait(); // every block is kicked
     between();
     barrier.wait(); // worker 0 has checked the step and moved the wall
-    if commit.load(Ordering::Acquire) {
+    if crew.commit.load(Ordering::Acquire) {
         let r = match shared.read() {
             Ok(sh) => drift_phase(model, &sh, work, t),
             Err(_) => Err(WORKER_PANICKED),
@@ -357,185 +416,280 @@ fn worker_step<C: ClassMap>(
     barrier.wait(); // every block has moved
 }
 
-/// Runs up to `n` steps on `parts.scratch.len()` workers (the caller's thread among them).
-/// Returns the number of steps done and the last report or the first error (the state is
-/// that of the last completed step).
-pub fn run<C: ClassMap + Sync>(
+impl Engine {
+    /// Runs up to `n` steps on [`Engine::threads`] workers (the caller's thread among them).
+    /// Returns the number of steps done and the last report or the first error (the state is
+    /// that of the last completed step).
+    pub fn run<C: ClassMap + Sync>(
+        &mut self,
+        model: &Model,
+        classes: &C,
+        parts: &mut Parts<'_, '_>,
+        n: u64,
+    ) -> (u64, Result<StepReport, Error>) {
+        let threads = self.threads();
+        let np = parts.positions.len();
+        let kick_blocks = threads * BLOCKS_PER_WORKER;
+        let sums_for = Some((np, model.damped()));
+        for sc in &mut self.scratch {
+            if self.sums_zero_for != sums_for {
+                sc.sums.reset(np, model.damped());
+            }
+            sc.touched
+                .resize_with(kick_blocks.div_ceil(64), Default::default);
+            sc.kicked.resize_with(BLOCKS_PER_WORKER, Default::default);
+            sc.found.resize_with(BLOCKS_PER_WORKER, Default::default);
+            *sc.moved.get_mut() = false;
+        }
+        self.positions.resize(np);
+        self.velocities.resize(np);
+        let kick_ranges = equal_ranges(np, kick_blocks);
+        let mut own = Vec::with_capacity(threads);
+        let (mut x, mut v) = (&mut *parts.positions, &mut *parts.velocities);
+        for t in 0..threads {
+            let start = kick_ranges[t * BLOCKS_PER_WORKER].start;
+            let len = kick_ranges[(t + 1) * BLOCKS_PER_WORKER - 1].end - start;
+            let (xt, xr) = std::mem::take(&mut x).split_at_mut(len);
+            let (vt, vr) = std::mem::take(&mut v).split_at_mut(len);
+            (x, v) = (xr, vr);
+            own.push(Mutex::new(OwnPart {
+                start,
+                positions: xt,
+                velocities: vt,
+            }));
+        }
+        let crew = Crew {
+            shared: RwLock::new(Shared {
+                positions: &self.positions,
+                velocities: &self.velocities,
+                wall: &mut *parts.wall,
+                neighbors: &mut *parts.neighbors,
+                split: &mut self.split,
+            }),
+            work: Work {
+                scratch: &self.scratch,
+                kick_blocks: kick_ranges,
+                force: Segments::new(threads),
+                kick: Segments::new(threads),
+                drift: Segments::new(threads),
+                search: Segments::new(threads),
+            },
+            barrier: SpinBarrier::new(threads),
+            stop: AtomicBool::new(false),
+            commit: AtomicBool::new(false),
+            rebuilding: AtomicBool::new(false),
+            listed: AtomicBool::new(false),
+            failures: (0..threads).map(|_| Mutex::new(None)).collect(),
+            own,
+        };
+        let pool = match self.pool.take() {
+            Some(pool) => pool,
+            None => match rayon_core::ThreadPoolBuilder::new()
+                .num_threads(threads - 1)
+                .thread_name(|k| format!("polypack-worker-{}", k + 1))
+                .build()
+            {
+                Ok(pool) => pool,
+                Err(_) => return (0, Err(NO_THREADS)),
+            },
+        };
+        // Each helper holds a pool thread until the call ends, so the pool has one thread
+        // per helper and nothing else runs on it.
+        let outcome = pool.in_place_scope(|s| {
+            for t in 1..threads {
+                let crew = &crew;
+                s.spawn(move |_| helper(model, classes, crew, t));
+            }
+            lead(model, classes, &crew, n)
+        });
+        self.pool = Some(pool);
+        // Every successful step leaves the sums zero; a failed one may leave some behind.
+        self.sums_zero_for = if outcome.1.is_ok() { sums_for } else { None };
+        outcome
+    }
+}
+
+/// A worker's own part of the caller's state: it copies it into the shared arrays when a
+/// call starts and back when it ends, so the copies run in parallel and leave each part in
+/// the cache of the core that steps it.
+#[derive(Debug)]
+struct OwnPart<'s> {
+    start: usize,
+    positions: &'s mut [[Length; 3]],
+    velocities: &'s mut [[Speed; 3]],
+}
+
+/// Everything the workers share during one [`Engine::run`] call.
+struct Crew<'a, 's, 'l> {
+    shared: RwLock<Shared<'s, 'l>>,
+    work: Work<'a>,
+    barrier: SpinBarrier,
+    /// Set by worker 0 at the end of the call.
+    stop: AtomicBool,
+    /// Set by worker 0 before the drift phase: the step succeeded, commit it.
+    commit: AtomicBool,
+    /// Set by worker 0 before the step: the list is rebuilt first (the particles are binned).
+    rebuilding: AtomicBool,
+    /// Set by worker 0 after a rebuild's search phase: the new list is in, go on with the step.
+    listed: AtomicBool,
+    /// One failure slot per worker.
+    failures: Vec<Failure>,
+    /// Each worker's own part of the caller's state.
+    own: Vec<Mutex<OwnPart<'s>>>,
+}
+
+impl Crew<'_, '_, '_> {
+    /// Copies worker `t`'s own part of the state into the shared arrays (`into_shared`) or
+    /// back.
+    fn copy_own(&self, t: usize, into_shared: bool) -> Result<(), Error> {
+        let mut part = self.own[t].lock().map_err(|_| WORKER_PANICKED)?;
+        let part = &mut *part;
+        let sh = self.shared.read().map_err(|_| WORKER_PANICKED)?;
+        if into_shared {
+            sh.positions.load(part.start, part.positions);
+            sh.velocities.load(part.start, part.velocities);
+        } else {
+            sh.positions.copy_to(part.start, part.positions);
+            sh.velocities.copy_to(part.start, part.velocities);
+        }
+        Ok(())
+    }
+}
+
+/// Worker `t > 0` for one call: copies its part of the state in, then follows worker 0's
+/// lead step by step, then copies its part out.
+fn helper<C: ClassMap>(model: &Model, classes: &C, crew: &Crew<'_, '_, '_>, t: usize) {
+    let failure = &crew.failures[t];
+    record(failure, crew.copy_own(t, true).map_err(|e| (0, e)));
+    crew.barrier.wait(); // the state is in
+    loop {
+        crew.barrier.wait(); // worker 0 has prepared the step
+        if crew.stop.load(Ordering::Acquire) {
+            break;
+        }
+        if crew.rebuilding.load(Ordering::Acquire) {
+            let r = match crew.shared.read() {
+                Ok(sh) => rebuild::search_phase(model, classes, &sh, &crew.work, t),
+                Err(_) => Err(WORKER_PANICKED),
+            };
+            record(failure, r.map_err(|e| (0, e)));
+            crew.barrier.wait(); // every block is searched
+            crew.barrier.wait(); // worker 0 has put the list together
+            if !crew.listed.load(Ordering::Acquire) {
+                continue;
+            }
+        }
+        worker_step(model, classes, crew, || {}, t);
+    }
+    // Nothing can fail after the last barrier but a poisoned lock, which worker 0 reports.
+    let _ = crew.copy_own(t, false);
+}
+
+/// Worker 0 for one call: copies its part in, prepares and checks up to `n` steps, rebuilds
+/// the list when due, then copies its part out and takes the last step's moves.
+fn lead<C: ClassMap>(
     model: &Model,
     classes: &C,
-    parts: &mut Parts<'_, '_>,
+    crew: &Crew<'_, '_, '_>,
     n: u64,
 ) -> (u64, Result<StepReport, Error>) {
-    let threads = parts.scratch.len().max(1);
-    let np = parts.positions.len();
-    // From here on every kick phase leaves the sums zero; a failed step ends the call.
-    let kick_blocks = threads * BLOCKS_PER_WORKER;
-    for sc in parts.scratch.iter_mut() {
-        sc.sums.reset(np, model.damped());
-        sc.touched
-            .resize_with(kick_blocks.div_ceil(64), Default::default);
-        sc.kicked.resize_with(BLOCKS_PER_WORKER, Default::default);
-        sc.found.resize_with(BLOCKS_PER_WORKER, Default::default);
-        *sc.moved.get_mut() = false;
-    }
-    let shared = RwLock::new(Shared {
-        positions: SharedVectors::new(parts.positions),
-        velocities: SharedVectors::new(parts.velocities),
-        wall: &mut *parts.wall,
-        neighbors: &mut *parts.neighbors,
-        force_blocks: Vec::new(),
-        footprints: Footprints::default(),
-    });
-    let work = Work {
-        scratch: parts.scratch,
-        kick_blocks: equal_ranges(np, kick_blocks),
-        force: Segments::new(threads),
-        kick: Segments::new(threads),
-        drift: Segments::new(threads),
-        search: Segments::new(threads),
+    let (shared, work, barrier, failures) =
+        (&crew.shared, &crew.work, &crew.barrier, &crew.failures);
+    let threads = failures.len();
+    let np = work.kick_blocks.last().map_or(0, |r| r.end);
+    let kick_blocks = work.kick_blocks.len();
+    record(&failures[0], crew.copy_own(0, true).map_err(|e| (0, e)));
+    barrier.wait(); // the state is in
+    let mut done = 0u64;
+    let mut last = match first_failure(failures) {
+        Some(e) => Err(e),
+        None => Ok(StepReport::default()),
     };
-    let barrier = SpinBarrier::new(threads);
-    let stop = AtomicBool::new(false);
-    // Set by worker 0 before the drift phase: the step succeeded, commit it.
-    let commit = AtomicBool::new(false);
-    // Set by worker 0 before the step: the list is rebuilt first (the particles are binned).
-    let rebuilding = AtomicBool::new(false);
-    // Set by worker 0 after a rebuild's search phase: the new list is in, go on with the step.
-    let listed = AtomicBool::new(false);
-    let failures: Vec<Failure> = (0..threads).map(|_| Mutex::new(None)).collect();
-    let outcome = thread::scope(|s| {
-        for t in 1..threads {
-            let (shared, work, barrier, stop, commit, failure) =
-                (&shared, &work, &barrier, &stop, &commit, &failures[t]);
-            let (rebuilding, listed) = (&rebuilding, &listed);
-            s.spawn(move || loop {
-                barrier.wait(); // worker 0 has prepared the step
-                if stop.load(Ordering::Acquire) {
-                    break;
-                }
-                if rebuilding.load(Ordering::Acquire) {
-                    let r = match shared.read() {
-                        Ok(sh) => rebuild::search_phase(model, classes, &sh, work, t),
-                        Err(_) => Err(WORKER_PANICKED),
-                    };
-                    record(failure, r.map_err(|e| (0, e)));
-                    barrier.wait(); // every block is searched
-                    barrier.wait(); // worker 0 has put the list together
-                    if !listed.load(Ordering::Acquire) {
-                        continue;
-                    }
-                }
-                worker_step(
-                    model,
-                    classes,
-                    shared,
-                    work,
-                    barrier,
-                    failure,
-                    commit,
-                    || {},
-                    t,
-                );
-            });
+    while done < n && last.is_ok() {
+        let prepared = (|| -> Result<bool, Error> {
+            let mut sh = shared.write().map_err(|_| WORKER_PANICKED)?;
+            let sh = &mut *sh;
+            apply_moves(sh, work.scratch);
+            if sh.neighbors.state().valid() {
+                split_work(sh, np, threads, kick_blocks);
+                return Ok(false);
+            }
+            sh.neighbors.bin(model, classes, sh.positions)?;
+            Ok(true)
+        })();
+        let rebuilt = match prepared {
+            Ok(r) => r,
+            Err(e) => {
+                last = Err(e);
+                break;
+            }
+        };
+        for segments in [&work.force, &work.kick, &work.drift, &work.search] {
+            segments.refill();
         }
-        let mut done = 0u64;
-        let mut last = Ok(StepReport::default());
-        while done < n {
-            let prepared = (|| -> Result<bool, Error> {
-                let mut sh = shared.write().map_err(|_| WORKER_PANICKED)?;
-                let sh = &mut *sh;
-                apply_moves(sh, work.scratch);
-                if sh.neighbors.state().valid() {
-                    if sh.force_blocks.is_empty() {
-                        split_work(sh, np, threads, kick_blocks);
-                    }
-                    return Ok(false);
-                }
-                sh.neighbors.bin(model, classes, &sh.positions)?;
-                Ok(true)
-            })();
-            let rebuilt = match prepared {
-                Ok(r) => r,
-                Err(e) => {
-                    last = Err(e);
-                    break;
-                }
-            };
-            for segments in [&work.force, &work.kick, &work.drift, &work.search] {
-                segments.refill();
-            }
-            rebuilding.store(rebuilt, Ordering::Release);
-            // No early return from here to the step's last barrier (or, in a rebuild, to the
-            // barrier after the list is put together): the workers must not be left waiting.
-            barrier.wait();
-            if rebuilt {
-                let r = match shared.read() {
-                    Ok(sh) => rebuild::search_phase(model, classes, &sh, &work, 0),
-                    Err(_) => Err(WORKER_PANICKED),
-                };
-                record(&failures[0], r.map_err(|e| (0, e)));
-                barrier.wait();
-                let installed = match (first_failure(&failures), shared.write()) {
-                    (Some(e), _) => Err(e),
-                    (None, Err(_)) => Err(WORKER_PANICKED),
-                    (None, Ok(mut sh)) => rebuild::install(&mut sh, &work).map(|()| {
-                        split_work(&mut sh, np, threads, kick_blocks);
-                    }),
-                };
-                listed.store(installed.is_ok(), Ordering::Release);
-                barrier.wait();
-                if let Err(e) = installed {
-                    last = Err(e);
-                    break;
-                }
-            }
-            let mut report = Err(WORKER_PANICKED);
-            worker_step(
-                model,
-                classes,
-                &shared,
-                &work,
-                &barrier,
-                &failures[0],
-                &commit,
-                || {
-                    report = match first_failure(&failures) {
-                        Some(e) => Err(e),
-                        None => match shared.write() {
-                            Ok(mut sh) => finish_step(model, &mut sh, work.scratch),
-                            Err(_) => Err(WORKER_PANICKED),
-                        },
-                    };
-                    commit.store(report.is_ok(), Ordering::Release);
-                },
-                0,
-            );
-            // A drift phase's failure (a panicked worker) surfaces after the step.
-            if let Some(e) = first_failure(&failures) {
-                report = Err(e);
-            }
-            match report {
-                Ok(r) => {
-                    done += 1;
-                    last = Ok(StepReport { rebuilt, ..r });
-                }
-                Err(e) => {
-                    last = Err(e);
-                    break;
-                }
-            }
-        }
-        stop.store(true, Ordering::Release);
+        crew.rebuilding.store(rebuilt, Ordering::Release);
+        // No early return from here to the step's last barrier (or, in a rebuild, to the
+        // barrier after the list is put together): the workers must not be left waiting.
         barrier.wait();
-        // The last step's moves, which no next step has looked at.
-        if let Ok(mut sh) = shared.write() {
-            apply_moves(&mut sh, work.scratch);
+        if rebuilt {
+            let r = match shared.read() {
+                Ok(sh) => rebuild::search_phase(model, classes, &sh, work, 0),
+                Err(_) => Err(WORKER_PANICKED),
+            };
+            record(&failures[0], r.map_err(|e| (0, e)));
+            barrier.wait();
+            let installed = match (first_failure(failures), shared.write()) {
+                (Some(e), _) => Err(e),
+                (None, Err(_)) => Err(WORKER_PANICKED),
+                (None, Ok(mut sh)) => rebuild::install(&mut sh, work).map(|()| {
+                    split_work(&mut sh, np, threads, kick_blocks);
+                }),
+            };
+            crew.listed.store(installed.is_ok(), Ordering::Release);
+            barrier.wait();
+            if let Err(e) = installed {
+                last = Err(e);
+                break;
+            }
         }
-        (done, last)
-    });
-    if let Ok(sh) = shared.into_inner() {
-        sh.positions.copy_to(parts.positions);
-        sh.velocities.copy_to(parts.velocities);
+        let mut report = Err(WORKER_PANICKED);
+        worker_step(
+            model,
+            classes,
+            crew,
+            || {
+                report = match first_failure(failures) {
+                    Some(e) => Err(e),
+                    None => match shared.write() {
+                        Ok(mut sh) => finish_step(model, &mut sh, work.scratch),
+                        Err(_) => Err(WORKER_PANICKED),
+                    },
+                };
+                crew.commit.store(report.is_ok(), Ordering::Release);
+            },
+            0,
+        );
+        // A drift phase's failure (a panicked worker) surfaces after the step.
+        if let Some(e) = first_failure(failures) {
+            report = Err(e);
+        }
+        match report {
+            Ok(r) => {
+                done += 1;
+                last = Ok(StepReport { rebuilt, ..r });
+            }
+            Err(e) => last = Err(e),
+        }
     }
-    outcome
+    crew.stop.store(true, Ordering::Release);
+    barrier.wait();
+    let copied = crew.copy_own(0, false);
+    // The last step's moves, which no next step has looked at.
+    if let Ok(mut sh) = shared.write() {
+        apply_moves(&mut sh, work.scratch);
+    }
+    match copied {
+        Ok(()) => (done, last),
+        Err(e) => (done, Err(e)),
+    }
 }

@@ -40,7 +40,7 @@ pub(super) fn search_phase<C: ClassMap>(
             list.search(
                 model,
                 classes,
-                &sh.positions,
+                sh.positions,
                 range.clone(),
                 &mut f.starts,
                 &mut f.entries,
@@ -65,7 +65,7 @@ pub(super) fn install(sh: &mut Shared<'_, '_>, work: &Work<'_>) -> Result<(), Er
         .collect::<Result<Vec<_>, _>>()
         .map_err(|_| WORKER_PANICKED)?;
     sh.neighbors.install(
-        &sh.positions,
+        sh.positions,
         found
             .iter()
             .zip(&work.kick_blocks)
