@@ -24,11 +24,12 @@ fn main() -> Result<(), String> {
     let census = t.sim.census().map_err(|e| e.to_string())?;
     let n = t.sim.len() as f64;
     println!(
-        "{} spheres ({:.2} list entries, {:.2} pair contacts, {:.3} wall contacts per sphere), {steps} steps: {rate:.3e} particle-steps/s, hash {:016x}",
+        "{} spheres ({:.2} list entries, {:.2} pair contacts, {:.3} wall contacts per sphere, {:.0} bytes per sphere), {steps} steps: {rate:.3e} particle-steps/s, hash {:016x}",
         t.sim.len(),
         t.sim.neighbor_entries() as f64 / n,
         census.totals.pairs as f64 / n,
         (census.totals.bottom + census.totals.top) as f64 / n,
+        t.sim.bytes_per_particle(),
         polypack_core::hash::state_hash(&t.sim.positions, &t.sim.velocities, &t.sim.wall)
     );
     Ok(())

@@ -33,6 +33,11 @@ impl SharedSums {
         }
     }
 
+    /// Bytes held.
+    pub fn bytes(&self) -> usize {
+        24 * self.forces.len() + 8 * self.damp.len()
+    }
+
     /// The sums to add into (by the thread that owns them, in the force phase).
     pub fn adder(&self) -> Adder<'_> {
         Adder(self)

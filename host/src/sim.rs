@@ -125,7 +125,8 @@ impl Simulation {
         self.list_state.builds()
     }
 
-    /// Bytes held per particle by state, scratch and neighbour structures.
+    /// Bytes held per particle by state, scratch and neighbour structures (the threaded
+    /// step's buffers included).
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.len().max(1) as f64;
         let b = self.classes.len()
@@ -139,7 +140,8 @@ impl Simulation {
                 + self.cell_of.len()
                 + self.list_start.len()
                 + self.list.len()
-                + self.order.len());
+                + self.order.len())
+            + self.engine.as_ref().map_or(0, |e| e.bytes());
         b as f64 / n
     }
 

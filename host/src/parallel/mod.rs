@@ -33,7 +33,7 @@ use crate::spin_barrier::SpinBarrier;
 use crate::work_sharing::{equal_ranges, force_ranges, Footprints, Segments, BLOCKS_PER_WORKER};
 use phases::{apply_moves, finish_step, worker_step, Kicked};
 use polypack_core::error::Error;
-use polypack_core::{ClassMap, Length, Model, NeighborList, Speed, StepReport, TopWall};
+use polypack_core::{ClassMap, Length, Model, NeighborList, Speed, StepReport, TopWall, Vectors};
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Mutex, RwLock};
@@ -74,6 +74,28 @@ impl Engine {
     /// Workers (the caller's thread among them).
     pub fn threads(&self) -> usize {
         self.scratch.len()
+    }
+
+    /// Bytes held by the buffers (the state copy, every worker's sums and block buffers).
+    pub fn bytes(&self) -> usize {
+        let scratch: usize = self
+            .scratch
+            .iter()
+            .map(|sc| {
+                let kicked: usize = sc
+                    .kicked
+                    .iter()
+                    .filter_map(|k| k.lock().ok().map(|k| 24 * k.new_v.len() + 8 * k.damp.len()))
+                    .sum();
+                let found: usize = sc
+                    .found
+                    .iter()
+                    .filter_map(|f| f.lock().ok().map(|f| f.bytes()))
+                    .sum();
+                sc.sums.bytes() + 8 * sc.touched.len() + kicked + found
+            })
+            .sum();
+        24 * (self.positions.count() + self.velocities.count()) + scratch
     }
 }
 

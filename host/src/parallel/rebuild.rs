@@ -16,6 +16,13 @@ pub(super) struct Found {
     entries: Vec<u32>,
 }
 
+impl Found {
+    /// Bytes held.
+    pub(super) fn bytes(&self) -> usize {
+        4 * (self.starts.len() + self.entries.len())
+    }
+}
+
 /// Worker `t`'s part of a rebuild, once worker 0 has binned the particles: the lists of the
 /// blocks it takes.
 pub(super) fn search_phase<C: ClassMap>(
