@@ -114,7 +114,8 @@ fn a_step_failing_in_the_kick_reports_the_same_error_on_any_number_of_threads() 
 /// The threaded step keeps its threads, its copy of the state and the cut of the force work
 /// between `run` calls: calls of uneven lengths, with the state edited, the list rebuilt
 /// and the particles re-sorted between and within them, give one thread's bits after every
-/// call, on 2 and 3 threads. The scene is compacted first (as the golden α = 3 scene), so
+/// call, on 2 and 3 threads and with the threads changed between calls (as a sweep's
+/// packings take the threads of finished ones). The scene is compacted first (as the golden α = 3 scene), so
 /// that forces cross the blocks of the work sharing.
 #[test]
 fn short_calls_with_edits_between_them_give_the_same_bits_on_any_number_of_threads() {
@@ -134,12 +135,12 @@ fn short_calls_with_edits_between_them_give_the_same_bits_on_any_number_of_threa
     let contacts = dense.sim.census().expect("census").totals.pairs;
     assert!(contacts >= 150, "only {contacts} contacts");
     let calls = [1u64, 7, 2, 40, 1, 13, 300, 5, 900, 3, 250];
-    let trace = |threads: usize| {
+    let trace = |threads: &[usize]| {
         let mut sim = dense.sim.clone();
-        sim.set_threads(threads);
         let builds = sim.builds();
         let mut states = Vec::new();
         for (k, &n) in calls.iter().enumerate() {
+            sim.set_threads(threads[k % threads.len()]);
             sim.run(n).expect("steps");
             states.push((sim.positions.clone(), sim.velocities.clone(), sim.wall));
             match k {
@@ -156,16 +157,16 @@ fn short_calls_with_edits_between_them_give_the_same_bits_on_any_number_of_threa
         }
         (states, sim.builds() - builds)
     };
-    let (serial, builds) = trace(1);
+    let (serial, builds) = trace(&[1]);
     let steps: u64 = calls.iter().sum();
     assert!(
         builds >= 4 && steps > polypack_host::storage_order::SORT_EVERY,
         "the calls must rebuild ({builds} builds) and re-sort ({steps} steps)"
     );
-    for threads in [2, 3] {
+    for threads in [&[2][..], &[3], &[1, 2, 2, 3, 1]] {
         let (states, _) = trace(threads);
         for (k, (a, b)) in serial.iter().zip(&states).enumerate() {
-            assert!(a == b, "{threads} threads differ after call {k}");
+            assert!(a == b, "threads {threads:?} differ after call {k}");
         }
     }
 }

@@ -131,7 +131,9 @@ pub struct Common {
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
     /// Threads: packings of a sweep run concurrently, and threads left over step each packing in
-    /// parallel (`run` uses them all for its one packing). Results are identical for any value.
+    /// parallel; once no packing is left to start, the packings still running take the
+    /// threads of finished ones (`run` uses them all for its one packing). Results are
+    /// identical for any value.
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
     /// No progress lines on stderr.

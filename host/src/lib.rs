@@ -26,4 +26,5 @@ pub mod spec;
 pub mod spin_barrier;
 pub mod storage_order;
 pub mod sweep;
+pub mod thread_share;
 pub mod work_sharing;

@@ -176,6 +176,8 @@ pub struct Progress {
     pub calm: (u32, u32),
     /// Steps per second of this run.
     pub rate: f64,
+    /// Threads the packing steps on now (a sweep's last packings take those of finished ones).
+    pub threads: usize,
     /// Seconds until `max_steps` at this rate (an upper bound of the time left).
     pub eta_bound: f64,
 }
@@ -186,7 +188,7 @@ impl fmt::Display for Progress {
         let mark = |ok: bool| if ok { "ok" } else { "no" };
         write!(
             f,
-            "alpha {} seed {} {} step {} phi {:.5} KE/(sigma V) {:.2e} [{}] dphi {:.1e} [{}] contact changes {} P_c shift {:.1e} [{}] wall/load {:.4} [{}] calm {}/{} {:.0} steps/s ETA <= {:.0} s",
+            "alpha {} seed {} {} step {} phi {:.5} KE/(sigma V) {:.2e} [{}] dphi {:.1e} [{}] contact changes {} P_c shift {:.1e} [{}] wall/load {:.4} [{}] calm {}/{} {:.0} steps/s on {} thread{} ETA <= {:.0} s",
             self.alpha,
             self.seed,
             match self.phase {
@@ -207,6 +209,8 @@ impl fmt::Display for Progress {
             self.calm.0,
             self.calm.1,
             self.rate,
+            self.threads,
+            if self.threads == 1 { "" } else { "s" },
             self.eta_bound
         )
     }
@@ -376,6 +380,7 @@ pub fn compact(
             wall_tested,
             calm: (watch.calm, stop.window),
             rate,
+            threads: p.sim.threads(),
             eta_bound: (stop.max_steps - p.sim.steps) as f64 / rate.max(1e-9),
         });
         if watch.finished(stop) {

@@ -8,12 +8,14 @@
 //! puts them into it on entry and back on exit.
 
 use crate::storage_order::{permute, spatial_order, Direction, SORT_EVERY};
+use crate::thread_share::ThreadShare;
 use polypack_core::contacts::{count_contacts, Contact, ContactTotals};
 use polypack_core::error::{Buffer, Error};
 use polypack_core::{
     ClassMap, ContactPartner, Length, ListState, Model, NeighborBuffers, NeighborList, PerParticle,
     Speed, State, StepReport, TopWall, Uniform, Workspace,
 };
+use std::sync::Arc;
 
 /// All buffers of one packing.
 #[derive(Debug, Clone)]
@@ -41,6 +43,8 @@ pub struct Simulation {
     list_state: ListState,
     /// The threaded step, when stepping on more than one thread.
     engine: Option<crate::parallel::Engine>,
+    /// Threads shared with other packings, followed at every `run` call.
+    share: Option<Arc<ThreadShare>>,
     /// The id of the particle at each storage place (empty before the first sort: the
     /// identity). The neighbour buffers index particles by storage place.
     order: Vec<u32>,
@@ -88,6 +92,7 @@ impl Simulation {
             positions,
             list_state: ListState::default(),
             engine: None,
+            share: None,
             order: Vec::new(),
             next_sort: 0,
         }
@@ -103,6 +108,13 @@ impl Simulation {
     pub fn set_threads(&mut self, threads: usize) {
         let t = threads.max(1);
         self.engine = (t > 1).then(|| crate::parallel::Engine::new(t));
+    }
+
+    /// Steps on this packing's part of `share` from now on, and at every later `run` call
+    /// on its part then (see [`crate::thread_share`]).
+    pub fn share_threads(&mut self, share: Arc<ThreadShare>) {
+        self.set_threads(share.per_packing());
+        self.share = Some(share);
     }
 
     /// Number of particles.
@@ -174,6 +186,11 @@ impl Simulation {
 
     /// Runs up to `n` steps, stopping at the first error. Returns the last report.
     pub fn run(&mut self, n: u64) -> Result<StepReport, Error> {
+        if let Some(threads) = self.share.as_ref().map(|s| s.per_packing()) {
+            if threads != self.threads() {
+                self.set_threads(threads);
+            }
+        }
         self.reorder(Direction::Gather);
         let mut report = Ok(StepReport::default());
         let mut done = 0;

@@ -9,6 +9,7 @@ use crate::progress::Reporter;
 use crate::protocol::{checkpoint_bytes, compact, restore, Phase, Watch};
 use crate::report::{finish, BY_SIZE_HEADER, CONNECTIVITY_HEADER, SUMMARY_HEADER};
 use crate::scene::InputError;
+use crate::thread_share::ThreadShare;
 use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
@@ -137,23 +138,28 @@ impl Sweep {
             .iter()
             .map(|_| std::sync::Mutex::new(None))
             .collect();
-        // Packings first (they are independent); threads left over step each packing in
-        // parallel (bit-identical either way).
+        // Packings first (they are independent); threads left over, and those of runners
+        // with no packing left, step the running packings in parallel (bit-identical either
+        // way; see `crate::thread_share`).
         let workers = threads.clamp(1, self.jobs.len().max(1));
-        let step_threads = (threads / workers).max(1);
+        let share = std::sync::Arc::new(ThreadShare::new(threads, workers));
         std::thread::scope(|s| {
             for _ in 0..workers {
-                s.spawn(|| loop {
-                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some(cfg) = self.jobs.get(k) else { break };
-                    let r = self.run_one(cfg, &self.dir_of(k, several), step_threads, &reporter);
-                    let failed = r.is_err();
-                    if let Ok(mut slot) = results[k].lock() {
-                        *slot = Some(r);
+                s.spawn(|| {
+                    loop {
+                        let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        let Some(cfg) = self.jobs.get(k) else { break };
+                        let r =
+                            self.run_one(cfg, &self.dir_of(k, several), share.clone(), &reporter);
+                        let failed = r.is_err();
+                        if let Ok(mut slot) = results[k].lock() {
+                            *slot = Some(r);
+                        }
+                        if failed {
+                            break;
+                        }
                     }
-                    if failed {
-                        break;
-                    }
+                    share.leave();
                 });
             }
         });
@@ -186,7 +192,7 @@ impl Sweep {
         &self,
         cfg: &RunConfig,
         dir: &Path,
-        step_threads: usize,
+        share: std::sync::Arc<ThreadShare>,
         reporter: &Reporter,
     ) -> Result<Vec<String>, SweepError> {
         let io = |e: io::Error| SweepError::Run(format!("{}: {e}", dir.display()));
@@ -232,7 +238,7 @@ impl Sweep {
             }
         }
         let mut p = cfg.setup()?;
-        p.sim.set_threads(step_threads);
+        p.sim.share_threads(share);
         if let Some(path) = &cfg.init {
             let text = fs::read_to_string(path).map_err(|e| {
                 SweepError::Input(InputError(format!("--init {}: {e}", path.display())))
