@@ -103,17 +103,22 @@ impl Simulation {
         self.engine.as_ref().map_or(1, |e| e.threads())
     }
 
-    /// Steps on `threads` threads from now on (1: the core's single-threaded step). The
-    /// results are the same bits for any number.
+    /// Steps on `threads` threads from now on (1: the core's single-threaded step), no longer
+    /// following a [`ThreadShare`]. The results are the same bits for any number.
     pub fn set_threads(&mut self, threads: usize) {
+        self.share = None;
+        self.use_threads(threads);
+    }
+
+    fn use_threads(&mut self, threads: usize) {
         let t = threads.max(1);
         self.engine = (t > 1).then(|| crate::parallel::Engine::new(t));
     }
 
     /// Steps on this packing's part of `share` from now on, and at every later `run` call
-    /// on its part then (see [`crate::thread_share`]).
+    /// on its part then (see [`crate::thread_share`]), until [`Simulation::set_threads`].
     pub fn share_threads(&mut self, share: Arc<ThreadShare>) {
-        self.set_threads(share.per_packing());
+        self.use_threads(share.per_packing());
         self.share = Some(share);
     }
 
@@ -188,7 +193,7 @@ impl Simulation {
     pub fn run(&mut self, n: u64) -> Result<StepReport, Error> {
         if let Some(threads) = self.share.as_ref().map(|s| s.per_packing()) {
             if threads != self.threads() {
-                self.set_threads(threads);
+                self.use_threads(threads);
             }
         }
         self.reorder(Direction::Gather);
