@@ -61,9 +61,12 @@ pub struct Engine {
 impl Engine {
     /// An engine of `threads` workers (at least 2; one thread is the core's own step).
     pub fn new(threads: usize) -> Self {
+        let threads = threads.max(2);
         Engine {
             pool: None,
-            scratch: (0..threads.max(2)).map(|_| Scratch::default()).collect(),
+            scratch: (0..threads)
+                .map(|_| Scratch::new(threads * BLOCKS_PER_WORKER))
+                .collect(),
             positions: SharedVectors::default(),
             velocities: SharedVectors::default(),
             split: Split::default(),
@@ -118,7 +121,7 @@ struct Split {
 }
 
 /// Per-worker buffers.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 struct Scratch {
     /// What this worker adds up in the force phase.
     sums: SharedSums,
@@ -133,6 +136,23 @@ struct Scratch {
     found: Vec<Mutex<rebuild::Found>>,
     /// A particle of this worker's drift blocks moved more than half the skin.
     moved: AtomicBool,
+}
+
+impl Scratch {
+    /// The buffers of a worker of an engine of `kick_blocks` kick blocks (sums sized at the
+    /// first call).
+    fn new(kick_blocks: usize) -> Self {
+        Scratch {
+            sums: SharedSums::default(),
+            wall: Mutex::default(),
+            touched: (0..kick_blocks.div_ceil(64))
+                .map(|_| AtomicU64::new(0))
+                .collect(),
+            kicked: (0..BLOCKS_PER_WORKER).map(|_| Mutex::default()).collect(),
+            found: (0..BLOCKS_PER_WORKER).map(|_| Mutex::default()).collect(),
+            moved: AtomicBool::new(false),
+        }
+    }
 }
 
 /// Everything the steps touch.
@@ -203,17 +223,18 @@ const NO_THREADS: Error = Error::Overflow {
     particle: usize::MAX,
 };
 
-/// Cuts the force work of the current (valid) list, unless it is cut already: the force
-/// blocks split the list's entries, which change only in a rebuild.
-fn split_work(sh: &mut Shared<'_, '_>, np: usize, threads: usize, kick_blocks: usize) {
+/// Cuts the force work of the current (valid) list into `blocks` blocks (as many as the kick
+/// blocks), unless it is cut already: the force blocks split the list's entries, which
+/// change only in a rebuild.
+fn split_work(sh: &mut Shared<'_, '_>, np: usize, blocks: usize) {
     let key = Some((sh.neighbors.state().builds(), np));
     if sh.split.list == key {
         return;
     }
     let list = &*sh.neighbors;
     let split = &mut *sh.split;
-    split.force_blocks = force_ranges(list.offsets(), np, threads * BLOCKS_PER_WORKER);
-    split.footprints = Footprints::new(&split.force_blocks, kick_blocks, np, |i| list.neighbors(i));
+    split.force_blocks = force_ranges(list.offsets(), np, blocks);
+    split.footprints = Footprints::new(&split.force_blocks, blocks, np, |i| list.neighbors(i));
     split.list = key;
 }
 
@@ -265,25 +286,20 @@ impl Engine {
             if self.sums_zero_for != sums_for {
                 sc.sums.reset(np, model.damped());
             }
-            sc.touched
-                .resize_with(kick_blocks.div_ceil(64), Default::default);
-            sc.kicked.resize_with(BLOCKS_PER_WORKER, Default::default);
-            sc.found.resize_with(BLOCKS_PER_WORKER, Default::default);
             *sc.moved.get_mut() = false;
         }
         self.positions.resize(np);
         self.velocities.resize(np);
         let kick_ranges = equal_ranges(np, kick_blocks);
+        // A worker's own part is the union of its own kick blocks (both split `np` equally).
         let mut own = Vec::with_capacity(threads);
         let (mut x, mut v) = (&mut *parts.positions, &mut *parts.velocities);
-        for t in 0..threads {
-            let start = kick_ranges[t * BLOCKS_PER_WORKER].start;
-            let len = kick_ranges[(t + 1) * BLOCKS_PER_WORKER - 1].end - start;
-            let (xt, xr) = std::mem::take(&mut x).split_at_mut(len);
-            let (vt, vr) = std::mem::take(&mut v).split_at_mut(len);
+        for range in equal_ranges(np, threads) {
+            let (xt, xr) = std::mem::take(&mut x).split_at_mut(range.len());
+            let (vt, vr) = std::mem::take(&mut v).split_at_mut(range.len());
             (x, v) = (xr, vr);
             own.push(Mutex::new(OwnPart {
-                start,
+                start: range.start,
                 positions: xt,
                 velocities: vt,
             }));
@@ -425,7 +441,6 @@ fn lead<C: ClassMap>(
 ) -> (u64, Result<StepReport, Error>) {
     let (shared, work, barrier, failures) =
         (&crew.shared, &crew.work, &crew.barrier, &crew.failures);
-    let threads = failures.len();
     let np = work.kick_blocks.last().map_or(0, |r| r.end);
     let kick_blocks = work.kick_blocks.len();
     record(&failures[0], crew.copy_own(0, true).map_err(|e| (0, e)));
@@ -441,7 +456,7 @@ fn lead<C: ClassMap>(
             let sh = &mut *sh;
             apply_moves(sh, work.scratch);
             if sh.neighbors.state().valid() {
-                split_work(sh, np, threads, kick_blocks);
+                split_work(sh, np, kick_blocks);
                 return Ok(false);
             }
             sh.neighbors.bin(model, classes, sh.positions)?;
@@ -472,7 +487,7 @@ fn lead<C: ClassMap>(
                 (Some(e), _) => Err(e),
                 (None, Err(_)) => Err(WORKER_PANICKED),
                 (None, Ok(mut sh)) => rebuild::install(&mut sh, work).map(|()| {
-                    split_work(&mut sh, np, threads, kick_blocks);
+                    split_work(&mut sh, np, kick_blocks);
                 }),
             };
             crew.listed.store(installed.is_ok(), Ordering::Release);
