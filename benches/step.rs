@@ -9,8 +9,10 @@
 //! 972,000: the cost per particle-step should not grow with N).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use polypack_host::checkpoint::{encode, restore};
+use polypack_host::config::RunConfig;
 use polypack_host::packing::{setup, tile, Numerics, Packing};
-use polypack_host::protocol::{checkpoint_bytes, compact, restore, StopCriterion, Watch};
+use polypack_host::protocol::{compact, StopCriterion, Watch};
 use polypack_host::scene::Physics;
 use std::path::PathBuf;
 
@@ -22,21 +24,26 @@ const STEPS: u64 = 20;
 fn base(alpha: f64) -> Packing {
     let num = Numerics::default();
     let mut p = setup(&Physics::default(), alpha, BASE, 1, &num).expect("setup");
+    // The job of these defaults, which the cached checkpoint carries.
+    let id = RunConfig {
+        alpha,
+        particles: BASE,
+        ..RunConfig::default()
+    }
+    .identity();
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/polypack-bench");
     let file = dir.join(format!("dense-a{alpha}-n{BASE}.ckpt"));
-    // The quick sweep of the README (seed 1, defaults) leaves exactly this packing.
+    // The quick sweep (seed 1, its own record) leaves this packing; its config.toml says how.
     let quick =
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("results/quick/alpha-{alpha}"));
-    let cached = std::fs::read(&file).or_else(|e| {
-        if quick.join("result.csv").exists() {
-            std::fs::read(quick.join("checkpoint.bin"))
-        } else {
-            Err(e)
+    if quick.join("result.csv").exists() {
+        if let Ok((_, p)) = polypack_host::sweep::load_packing(&quick) {
+            return p;
         }
-    });
-    match cached {
+    }
+    match std::fs::read(&file) {
         Ok(bytes) => {
-            restore(&mut p, &bytes).expect("cached fixture");
+            restore(&mut p, &bytes, id).expect("cached fixture");
         }
         Err(_) => {
             eprintln!(
@@ -50,10 +57,11 @@ fn base(alpha: f64) -> Packing {
                 0,
                 &mut |_, _| Ok(()),
                 &mut |_| {},
+                &|| false,
             )
             .expect("fixture compacts");
             std::fs::create_dir_all(&dir).expect("cache dir");
-            std::fs::write(&file, checkpoint_bytes(&p, &Watch::default())).expect("cache");
+            std::fs::write(&file, encode(&p, &Watch::default(), id)).expect("cache");
         }
     }
     p

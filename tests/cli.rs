@@ -1,6 +1,7 @@
 //! The `host` command end to end: a small sweep writes every file of the output contract, a
 //! rerun resumes instead of recomputing, and bad input is refused cleanly.
 
+use crate::support;
 use polypack_host::cli::execute;
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -327,7 +328,24 @@ fn a_packing_compacted_without_settling_settles_on_to_the_bits_of_one_run() {
         .map(|l| format!("{l}\n"))
         .collect();
     fs::write(&cfg, old).unwrap();
-    let settled = run(&parts, &[]);
+    // Another job's finished packing is refused, nothing changed; --restart continues from
+    // the compaction they share, which gives the bits of a fresh start.
+    let before = support::snapshot(&parts);
+    let refused = run(&parts, &[]);
+    assert_eq!(refused.code, 2, "{}", refused.stderr);
+    assert!(
+        refused
+            .stderr
+            .contains("config.toml differs: stop.settle_drag 0.0 -> 0.2"),
+        "{}",
+        refused.stderr
+    );
+    assert_eq!(
+        support::snapshot(&parts),
+        before,
+        "a refused run changed files"
+    );
+    let settled = run(&parts, &["--restart"]);
     assert_eq!(settled.code, 0, "{}", settled.stderr);
     assert_eq!(hash(&settled.stdout), hash(&full.stdout), "state hash");
     assert_eq!(steps(&settled.stdout), steps(&full.stdout), "steps");
@@ -557,7 +575,7 @@ fn config_files_rerun_exactly_and_flags_override_them() {
     assert_eq!(o.code, 2);
     assert!(
         o.stderr
-            .contains("bad.toml line 3: unknown key `dt` in [numerics]"),
+            .contains("bad.toml line 3: unknown field `dt`, expected one of `dt_factor`"),
         "{}",
         o.stderr
     );

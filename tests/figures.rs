@@ -179,6 +179,13 @@ fn bad_csv_is_named_by_file_and_line() {
     assert!(e.contains("summary.csv line 2"), "{e}");
     let o = polypack_host::cli::execute(["host", "figures", dir.join("nowhere").to_str().unwrap()]);
     assert_eq!(o.code, 2);
-    assert!(o.stderr.contains("summary.csv"), "{}", o.stderr);
+    assert!(
+        o.stderr.contains("nowhere is not a directory"),
+        "{}",
+        o.stderr
+    );
+    let o = polypack_host::cli::execute(["host", "figures", dir.to_str().unwrap()]);
+    assert_eq!(o.code, 2);
+    assert!(o.stderr.contains("summary.csv line 2"), "{}", o.stderr);
     let _ = fs::remove_dir_all(&dir);
 }

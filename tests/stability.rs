@@ -19,6 +19,7 @@ fn settle(p: &mut Packing, stop: &StopCriterion) -> Result<(), RunError> {
         0,
         &mut |_, _| Ok(()),
         &mut |_| {},
+        &|| false,
     )
 }
 

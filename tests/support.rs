@@ -111,7 +111,30 @@ pub fn compacted_column(seed: u64) -> (Packing, Watch) {
         0,
         &mut |_, _| Ok(()),
         &mut |_| {},
+        &|| false,
     )
     .expect("compacts");
     (p, watch)
+}
+
+/// Every file under `dir` (recursively) with its bytes, sorted by path: two snapshots are
+/// equal when not one byte of the tree changed.
+pub fn snapshot(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if let Ok(bytes) = std::fs::read(&p) {
+                out.push((p, bytes));
+            }
+        }
+    }
+    out.sort();
+    out
 }

@@ -1,6 +1,7 @@
 //! Command-line interface of the `host` binary.
 
 use crate::config::RunConfig;
+use crate::out_lock::OutLock;
 use crate::packing::Numerics;
 use crate::protocol::StopCriterion;
 use crate::scene::{self, Physics};
@@ -127,6 +128,10 @@ pub struct Common {
     /// Run even if --particles is below N_p^min of Table 1.
     #[arg(long)]
     pub force: bool,
+    /// Discard what a packing directory holds when it is not this job's packing (another
+    /// configuration, or a missing or unreadable config.toml), instead of refusing.
+    #[arg(long)]
+    pub restart: bool,
     /// Output directory.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
@@ -232,6 +237,7 @@ impl Common {
         seed: u64,
         explicit: &[String],
     ) -> Result<RunConfig, InputError> {
+        check_seed(seed)?;
         let mut c = self.flag_config(alpha, seed);
         let mut particles_from_file = false;
         if let Some(path) = &self.config {
@@ -389,7 +395,18 @@ where
             stdout.push_str(&table1());
             Ok(())
         }
-        Command::Figures { dir, pdc_alpha } => figures(&dir, pdc_alpha, false),
+        Command::Figures { dir, pdc_alpha } => {
+            if dir.is_dir() {
+                OutLock::acquire(&dir)
+                    .map_err(SweepError::Input)
+                    .and_then(|_lock| figures(&dir, pdc_alpha, false))
+            } else {
+                Err(SweepError::Input(InputError(format!(
+                    "{} is not a directory (give the output directory of a run or sweep)",
+                    dir.display()
+                ))))
+            }
+        }
         Command::Run {
             alpha,
             seed,
@@ -405,6 +422,8 @@ where
                         force: common.force,
                         quiet: common.quiet,
                         labels: Vec::new(),
+                        restart: common.restart,
+                        whole: None,
                     },
                     common.threads,
                     &mut stdout,
@@ -412,7 +431,7 @@ where
             }),
         Command::ExportLammps { dir, out } => export_lammps(&dir, &out),
         Command::Merge { out, shards, quiet } => {
-            crate::merge::merge(&out, &shards).and_then(|rows| {
+            crate::merge::merge(&out, &shards).and_then(|(rows, _lock)| {
                 figures(&out, None, quiet)?;
                 print_rows(&rows, &mut stdout);
                 Ok(())
@@ -434,27 +453,19 @@ where
             alpha,
             seed,
             common,
-        } => {
-            if common.threads == 0 {
-                Err(SweepError::Input(InputError(
-                    "--threads = 0 is not allowed: must be at least 1".into(),
-                )))
-            } else {
-                common
-                    .config(alpha, seed, &explicit)
-                    .map_err(SweepError::Input)
-                    .and_then(|c| {
-                        crate::convergence::run(
-                            &c,
-                            common.out.clone(),
-                            common.force,
-                            common.quiet,
-                            common.threads,
-                        )
-                    })
-                    .map(|t| stdout.push_str(&t))
-            }
-        }
+        } => common
+            .config(alpha, seed, &explicit)
+            .map_err(SweepError::Input)
+            .and_then(|c| {
+                crate::convergence::run(
+                    &c,
+                    common.out.clone(),
+                    common.force,
+                    common.quiet,
+                    common.threads,
+                )
+            })
+            .map(|t| stdout.push_str(&t)),
     };
     match result {
         Ok(()) => Outcome {
@@ -472,7 +483,23 @@ where
             stdout,
             stderr: format!("error: {e}\n"),
         },
+        Err(SweepError::Interrupted(e)) => Outcome {
+            code: 130,
+            stdout,
+            stderr: format!("error: {e}\n"),
+        },
     }
+}
+
+/// Seeds are TOML integers in a packing's record: at most `i64::MAX`.
+fn check_seed(seed: u64) -> Result<(), InputError> {
+    if seed > i64::MAX as u64 {
+        return Err(InputError(format!(
+            "--seed = {seed} is not allowed: must be in 0..={}",
+            i64::MAX
+        )));
+    }
+    Ok(())
 }
 
 /// The paper's Table 1 as CSV (per-class counts rounded down in f64).
@@ -512,18 +539,17 @@ fn jobs(
         force: common.force,
         quiet: common.quiet,
         labels: Vec::new(),
+        restart: common.restart,
+        whole: None,
     })
 }
 
+/// Validates the whole sweep, then locks its output directory for the runs and the figures.
 fn run(sweep: Sweep, threads: usize, stdout: &mut String) -> Result<(), SweepError> {
-    if threads == 0 {
-        return Err(SweepError::Input(InputError(
-            "--threads = 0 is not allowed: must be at least 1".into(),
-        )));
-    }
-    let (out, quiet) = (sweep.out.clone(), sweep.quiet);
-    let rows = sweep.run_parallel(threads)?;
-    figures(&out, None, quiet)?;
+    sweep.validate(threads)?;
+    let lock = OutLock::acquire(&sweep.out)?;
+    let rows = sweep.run_locked(&lock, threads)?;
+    figures(&sweep.out, None, sweep.quiet)?;
     print_rows(&rows, stdout);
     Ok(())
 }

@@ -5,7 +5,6 @@
 use crate::packing::Numerics;
 use crate::protocol::StopCriterion;
 use crate::scene::Physics;
-use std::fmt::Write;
 
 /// Inputs of one packing.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,10 +48,7 @@ impl RunConfig {
     /// Whether `other` compacts exactly as this configuration does: the same but for the
     /// settle phase. A checkpoint taken during the compaction of one is one of the other.
     pub fn same_compaction(&self, other: &RunConfig) -> bool {
-        let mut a = self.clone();
-        a.stop.settle_drag = other.stop.settle_drag;
-        a.stop.wall_tol = other.stop.wall_tol;
-        a == *other
+        self.identity().compaction == other.identity().compaction
     }
 
     /// The packing this configuration starts from: placed, not yet stepped (an `--init`
@@ -67,41 +63,128 @@ impl RunConfig {
         )
     }
 
-    /// TOML text; floats in Rust's shortest round-trip form, so reading it back is exact.
-    pub fn to_toml(&self) -> String {
-        let mut s = String::new();
-        let p = &self.physics;
-        let n = &self.numerics;
-        let st = &self.stop;
-        let _ = writeln!(
-            s,
-            "# polypack resolved configuration: every input that determines this packing, bit for bit"
-        );
-        let _ = writeln!(s, "version = \"{}\"", env!("CARGO_PKG_VERSION"));
-        let _ = writeln!(
-            s,
-            "alpha = {:?}\nparticles = {}\nseed = {}",
-            self.alpha, self.particles, self.seed
-        );
-        if self.init_fnv != 0 {
-            let _ = writeln!(s, "init_fnv = {}", self.init_fnv);
+    /// The packing this configuration starts from, with an `--init` file's state loaded
+    /// (the file must still be the one the configuration records).
+    pub fn prepare(&self) -> Result<crate::packing::Packing, crate::scene::InputError> {
+        let mut p = self.setup()?;
+        if let Some(path) = &self.init {
+            let bad =
+                |e: String| crate::scene::InputError(format!("--init {}: {e}", path.display()));
+            let bytes = std::fs::read(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+            let fnv = init_fnv(&bytes);
+            if self.init_fnv != 0 && fnv != self.init_fnv {
+                return Err(bad(format!(
+                    "not the state this configuration started from (init_fnv {} recorded, {fnv} now)",
+                    self.init_fnv
+                )));
+            }
+            let data = crate::lammps::parse_data(&String::from_utf8_lossy(&bytes), path)?;
+            crate::lammps::load_state(&mut p, &data, path)?;
         }
-        let _ = writeln!(
-            s,
-            "\n[physics]\nkn = {:?}\ncn = {:?}\ndensity = {:?}\nsigma = {:?}\nd_max = {:?}\ngravity = {:?}",
-            p.stiffness, p.damping, p.density, p.stress, p.d_max, p.gravity
-        );
-        let _ = writeln!(
-            s,
-            "\n[numerics]\ndt_factor = {:?}\nskin = {:?}\nwall_mass_ratio = {:?}\ngas_fraction = {:?}\ndamping_ratio_cap = {:?}\ndrag = {:?}\nwall_speed_cap = {:?}",
-            n.dt_factor, n.skin, n.wall_mass_ratio, n.gas_fraction, n.damping_ratio_cap, n.drag, n.wall_speed_cap
-        );
-        let _ = writeln!(
-            s,
-            "\n[stop]\ncheck_every = {}\nke_tol = {:?}\nphi_tol = {:?}\nnet_tol = {:?}\npc_tol = {:?}\nwindow = {}\nmax_steps = {}\nsettle_drag = {:?}\nwall_tol = {:?}",
-            st.check_every, st.ke_tol, st.phi_tol, st.net_tol, st.pc_tol, st.window, st.max_steps, st.settle_drag, st.wall_tol
-        );
-        s
+        Ok(p)
+    }
+
+    /// TOML text (the `toml` crate's; floats read back to the same bits).
+    pub fn to_toml(&self) -> String {
+        format!(
+            "# polypack resolved configuration: every input that determines this packing, bit for bit\n{}",
+            crate::config_file::write(self)
+        )
+    }
+
+    /// The job this configuration describes: hashes of every input that can change its
+    /// trajectory. `--max-steps` only decides when to give up, so it is left out: raising it
+    /// continues the same job.
+    pub fn identity(&self) -> JobId {
+        let mut h = Fields::default();
+        h.add("alpha", self.alpha.to_bits());
+        h.add("particles", self.particles as u64);
+        h.add("seed", self.seed);
+        h.add("init_fnv", self.init_fnv);
+        let p = &self.physics;
+        for (k, v) in [
+            ("kn", p.stiffness),
+            ("cn", p.damping),
+            ("density", p.density),
+            ("sigma", p.stress),
+            ("d_max", p.d_max),
+            ("gravity", p.gravity),
+        ] {
+            h.add(k, v.to_bits());
+        }
+        let n = &self.numerics;
+        for (k, v) in [
+            ("dt_factor", n.dt_factor),
+            ("skin", n.skin),
+            ("wall_mass_ratio", n.wall_mass_ratio),
+            ("gas_fraction", n.gas_fraction),
+            ("damping_ratio_cap", n.damping_ratio_cap),
+            ("drag", n.drag),
+            ("wall_speed_cap", n.wall_speed_cap),
+        ] {
+            h.add(k, v.to_bits());
+        }
+        let s = &self.stop;
+        h.add("check_every", s.check_every);
+        h.add("window", u64::from(s.window));
+        for (k, v) in [
+            ("ke_tol", s.ke_tol),
+            ("phi_tol", s.phi_tol),
+            ("net_tol", s.net_tol),
+            ("pc_tol", s.pc_tol),
+        ] {
+            h.add(k, v.to_bits());
+        }
+        let compaction = h.finish();
+        h.add("settle_drag", s.settle_drag.to_bits());
+        h.add("wall_tol", s.wall_tol.to_bits());
+        JobId {
+            job: h.finish(),
+            compaction,
+        }
+    }
+
+    /// Whether `other` is the same job (equal but for settings that only decide when to stop).
+    pub fn same_job(&self, other: &RunConfig) -> bool {
+        self.identity().job == other.identity().job
+    }
+}
+
+/// Which job a checkpoint or record belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct JobId {
+    /// Hash of every input that can change the trajectory.
+    pub job: u64,
+    /// The same without the settle phase's settings: jobs that compact alike share it.
+    pub compaction: u64,
+}
+
+/// FNV-1a 64 over named 64-bit fields, in a fixed order (independent of how a file formats
+/// the values).
+#[derive(Debug, Clone)]
+struct Fields(u64);
+
+impl Default for Fields {
+    fn default() -> Self {
+        Fields(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fields {
+    fn add(&mut self, name: &str, value: u64) {
+        for &b in name
+            .as_bytes()
+            .iter()
+            .chain(&[0])
+            .chain(&value.to_le_bytes())
+        {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
     }
 }
 

@@ -207,8 +207,13 @@ pub fn run(
         out: out.clone(),
         force,
         quiet,
+        restart: false,
+        whole: None,
     };
-    let rows = sweep.run_parallel(threads)?;
+    sweep.validate(threads)?;
+    // Held until convergence.csv and its charts are written.
+    let lock = crate::out_lock::OutLock::acquire(&out)?;
+    let rows = sweep.run_locked(&lock, threads)?;
     let measured = rows
         .iter()
         .map(|r| Measured::from_row(r))

@@ -1,69 +1,19 @@
 //! `host merge --out DIR SHARD...`: joins the outputs of `host sweep --shard I/N` runs into
-//! one sweep directory, the same files a single-process sweep writes.
+//! one sweep directory, the same files a single-process sweep writes. Only a complete set of
+//! shards of one sweep is merged: every share 1..N once, all recording the same packings and
+//! jobs, and every packing finished under the job its shard recorded.
 
 use crate::atomic;
+use crate::out_lock::OutLock;
+use crate::resume::{finished_row, plan, read_record};
 use crate::scene::InputError;
-use crate::sweep::{read_rows, write_tables, SweepError};
+use crate::sweep::{write_tables, SweepError};
+use crate::sweep_record::{SweepRecord, FILE};
 use std::fs;
 use std::path::{Path, PathBuf};
 
-/// One finished packing found in a shard.
-#[derive(Debug)]
-struct Found {
-    alpha: f64,
-    seed: u64,
-    dir: PathBuf,
-    row: Vec<String>,
-}
-
 fn bad(msg: String) -> SweepError {
     SweepError::Input(InputError(msg))
-}
-
-/// The packings of one shard directory, from its `summary.csv`.
-fn shard_packings(shard: &Path) -> Result<Vec<Found>, SweepError> {
-    let summary = shard.join("summary.csv");
-    let rows = read_rows(&summary).map_err(|e| bad(format!("shard {}: {e}", shard.display())))?;
-    rows.into_iter()
-        .enumerate()
-        .map(|(k, row)| {
-            let field = |i: usize| row.get(i).map(String::as_str).unwrap_or("");
-            let line = k + 2;
-            let alpha: f64 = field(0).parse().map_err(|_| {
-                bad(format!(
-                    "{} line {line}: alpha `{}` is not a number",
-                    summary.display(),
-                    field(0)
-                ))
-            })?;
-            let seed: u64 = field(2).parse().map_err(|_| {
-                bad(format!(
-                    "{} line {line}: seed `{}` is not an integer",
-                    summary.display(),
-                    field(2)
-                ))
-            })?;
-            // A shard names its packings as the whole sweep does, with or without the seed.
-            let dir = [
-                shard.join(format!("alpha-{alpha}-seed-{seed}")),
-                shard.join(format!("alpha-{alpha}")),
-            ]
-            .into_iter()
-            .find(|d| d.join("result.csv").exists())
-            .ok_or_else(|| {
-                bad(format!(
-                    "shard {}: no finished packing directory for alpha {alpha} seed {seed}",
-                    shard.display()
-                ))
-            })?;
-            Ok(Found {
-                alpha,
-                seed,
-                dir,
-                row,
-            })
-        })
-        .collect()
 }
 
 /// Copies every file of `from` into `to` (each written to a temporary sibling and renamed).
@@ -75,6 +25,10 @@ fn copy_dir(from: &Path, to: &Path) -> Result<(), SweepError> {
         .map_err(io)?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.is_file())
+        .filter(|p| {
+            !p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+        })
         .collect();
     names.sort();
     for p in names {
@@ -85,43 +39,121 @@ fn copy_dir(from: &Path, to: &Path) -> Result<(), SweepError> {
     Ok(())
 }
 
-/// Merges the shard directories into `out`: packings in sweep order (α, then seed), tables
-/// and figures as a single-process sweep writes them. Returns the summary rows.
-pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Vec<Vec<String>>, SweepError> {
+/// The shard records, checked to be one complete set: returns the whole sweep's record and,
+/// per packing, the shard directory holding it.
+fn complete_set(shards: &[PathBuf]) -> Result<(SweepRecord, Vec<PathBuf>), SweepError> {
+    let records = shards
+        .iter()
+        .map(|s| SweepRecord::read(s).map_err(SweepError::Input))
+        .collect::<Result<Vec<_>, _>>()?;
+    let first = &records[0];
+    let Some([_, n]) = first.shard else {
+        return Err(bad(format!(
+            "{} is a whole sweep, not a shard (`host sweep --shard I/N`): nothing to merge",
+            shards[0].display()
+        )));
+    };
+    let mut by_share: Vec<Option<&Path>> = vec![None; n];
+    for (dir, r) in shards.iter().zip(&records) {
+        let Some([i, m]) = r.shard else {
+            return Err(bad(format!(
+                "{} is a whole sweep, not a shard",
+                dir.display()
+            )));
+        };
+        if m != n || r.packing != first.packing {
+            return Err(bad(format!(
+                "{} is a shard of another sweep than {} (other shard count, packings or settings): merge the shards of one sweep",
+                dir.display(),
+                shards[0].display()
+            )));
+        }
+        let slot = by_share.get_mut(i.wrapping_sub(1)).ok_or_else(|| {
+            bad(format!(
+                "{}: share {i} of {n} is out of range",
+                dir.display()
+            ))
+        })?;
+        if let Some(other) = slot {
+            return Err(bad(format!(
+                "share {i}/{n} is given twice ({} and {}): the packings would be in two shards",
+                other.display(),
+                dir.display()
+            )));
+        }
+        *slot = Some(dir);
+    }
+    let missing: Vec<String> = (1..=n)
+        .filter(|i| by_share[i - 1].is_none())
+        .map(|i| format!("{i}/{n}"))
+        .collect();
+    if !missing.is_empty() {
+        return Err(bad(format!(
+            "the shard set is incomplete: share {} missing (the sweep has {n} shares)",
+            missing.join(", ")
+        )));
+    }
+    let homes = (0..first.packing.len())
+        .map(|k| by_share[k % n].unwrap_or(Path::new("")).to_path_buf())
+        .collect();
+    let mut whole = first.clone();
+    whole.shard = None;
+    Ok((whole, homes))
+}
+
+/// Merges the shard directories into `out`: packings in sweep order, tables and figures as
+/// a single-process sweep writes them. Every check is made before `out` is touched. Returns
+/// the summary rows.
+pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<(Vec<Vec<String>>, OutLock), SweepError> {
     if shards.is_empty() {
         return Err(bad("host merge: give at least one shard directory".into()));
     }
-    let mut all = Vec::new();
-    for s in shards {
-        all.extend(shard_packings(s)?);
+    let (whole, homes) = complete_set(shards)?;
+    let mut found = Vec::new();
+    for (entry, home) in whole.packing.iter().zip(&homes) {
+        let dir = home.join(&entry.dir);
+        let what = format!(
+            "alpha {} seed {} ({})",
+            entry.alpha,
+            entry.seed,
+            dir.display()
+        );
+        let record = read_record(
+            &dir.join("config.toml"),
+            &crate::config::RunConfig::default(),
+        )
+        .map_err(|_| {
+            bad(format!(
+                "{what}: no readable config.toml: the shard is not finished"
+            ))
+        })?;
+        if format!("{:016x}", record.identity().job) != entry.job {
+            return Err(bad(format!(
+                "{what}: its config.toml is not the job its shard recorded"
+            )));
+        }
+        let row = finished_row(&dir, &record).ok_or_else(|| {
+            bad(format!(
+                "{what}: not finished (no complete result.csv and outputs): rerun its shard"
+            ))
+        })?;
+        found.push((entry, record, dir, row));
     }
-    all.sort_by(|a, b| a.alpha.total_cmp(&b.alpha).then(a.seed.cmp(&b.seed)));
-    if let Some(w) = all
-        .windows(2)
-        .find(|w| w[0].alpha == w[1].alpha && w[0].seed == w[1].seed)
-    {
-        return Err(bad(format!(
-            "alpha {} seed {} is in two shards ({} and {})",
-            w[0].alpha,
-            w[0].seed,
-            w[0].dir.display(),
-            w[1].dir.display()
-        )));
+    let lock = OutLock::acquire(out).map_err(SweepError::Input)?;
+    // A packing already in `out` must be the same job: merging never replaces another.
+    for (entry, record, _, _) in &found {
+        if let Err(e) = plan(record, &out.join(&entry.dir), false) {
+            return Err(SweepError::Input(e));
+        }
     }
-    crate::sweep::prepare_out(out).map_err(SweepError::Input)?;
-    let seeds: std::collections::BTreeSet<u64> = all.iter().map(|f| f.seed).collect();
-    let several = seeds.len() > 1;
     let mut finished = Vec::new();
-    for f in all {
-        let name = if several {
-            format!("alpha-{}-seed-{}", f.alpha, f.seed)
-        } else {
-            format!("alpha-{}", f.alpha)
-        };
-        let to = out.join(name);
-        copy_dir(&f.dir, &to)?;
-        finished.push((to, f.row));
+    for (entry, _, dir, row) in found {
+        let to = out.join(&entry.dir);
+        copy_dir(&dir, &to)?;
+        finished.push((to, row));
     }
+    atomic::write(&out.join(FILE), whole.to_toml().as_bytes())
+        .map_err(|e| SweepError::Run(format!("{}: {e}", out.display())))?;
     write_tables(out, &finished)?;
-    Ok(finished.into_iter().map(|(_, r)| r).collect())
+    Ok((finished.into_iter().map(|(_, r)| r).collect(), lock))
 }

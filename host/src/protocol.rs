@@ -9,7 +9,6 @@
 //! points, and the wall-balance test makes sure it is gone.
 
 use crate::packing::Packing;
-use polypack_core::{Length, Speed};
 use std::fmt;
 use std::time::Instant;
 
@@ -237,6 +236,11 @@ pub enum RunError {
         /// Last contact changes.
         changes: u64,
     },
+    /// Stopped at a check on request (SIGINT or SIGTERM), after writing a checkpoint.
+    Interrupted {
+        /// Steps done.
+        steps: u64,
+    },
     /// Writing a checkpoint failed.
     Io(std::io::Error),
 }
@@ -247,7 +251,11 @@ impl fmt::Display for RunError {
             RunError::Core { step, error } => write!(f, "step {step}: {error}"),
             RunError::NotConverged { steps, phi, ke_ratio, changes } => write!(
                 f,
-                "not converged after {steps} steps (--max-steps): phi {phi:.5}, KE/(sigma V) {ke_ratio:.2e}, contact changes {changes}; raise --max-steps or loosen the stop tolerances"
+                "not converged after {steps} steps (--max-steps): phi {phi:.5}, KE/(sigma V) {ke_ratio:.2e}, contact changes {changes}; the checkpoint is written: rerun with a larger --max-steps to continue, or loosen the stop tolerances"
+            ),
+            RunError::Interrupted { steps } => write!(
+                f,
+                "interrupted at step {steps}; the checkpoint is written: rerun the same command to continue"
             ),
             RunError::Io(e) => write!(f, "checkpoint: {e}"),
         }
@@ -298,8 +306,13 @@ pub fn ke_ratio(p: &Packing) -> f64 {
     (ke + kw) / p.stress_volume()
 }
 
-/// Compacts until `stop` holds. `checkpoint` is called every `checkpoint_every` checks,
-/// `progress` at every check.
+/// Compacts until `stop` holds. `checkpoint` is called every `checkpoint_every` checks, when
+/// the run gives up at `stop.max_steps` and when `interrupted` says so at a check; `progress`
+/// at every check.
+///
+/// A run steps in whole check intervals only, and gives up at the last check that does not
+/// pass `max_steps`: where a run stops never changes where its checks fall, so a run resumed
+/// with a larger `max_steps` gives the bits of one that had it from the start.
 pub fn compact(
     p: &mut Packing,
     stop: &StopCriterion,
@@ -307,6 +320,7 @@ pub fn compact(
     checkpoint_every: u64,
     checkpoint: &mut dyn FnMut(&Packing, &Watch) -> std::io::Result<()>,
     progress: &mut dyn FnMut(&Progress),
+    interrupted: &dyn Fn() -> bool,
 ) -> Result<(), RunError> {
     let start = Instant::now();
     let start_step = p.sim.steps;
@@ -327,7 +341,8 @@ pub fn compact(
     }
     loop {
         let step = p.sim.steps;
-        if step >= stop.max_steps {
+        if step.saturating_add(stop.check_every) > stop.max_steps {
+            checkpoint(p, watch).map_err(RunError::Io)?;
             return Err(RunError::NotConverged {
                 steps: step,
                 phi: p.phi(),
@@ -335,11 +350,12 @@ pub fn compact(
                 changes: last_changes,
             });
         }
-        let n = stop.check_every.min(stop.max_steps - step);
-        p.sim.run(n).map_err(|error| RunError::Core {
-            step: p.sim.steps,
-            error,
-        })?;
+        p.sim
+            .run(stop.check_every)
+            .map_err(|error| RunError::Core {
+                step: p.sim.steps,
+                error,
+            })?;
         p.sim.remove_horizontal_drift();
         let (counts, wall_balance) = contact_numbers(p).map_err(|error| RunError::Core {
             step: p.sim.steps,
@@ -381,7 +397,7 @@ pub fn compact(
             calm: (watch.calm, stop.window),
             rate,
             threads: p.sim.threads(),
-            eta_bound: (stop.max_steps - p.sim.steps) as f64 / rate.max(1e-9),
+            eta_bound: stop.max_steps.saturating_sub(p.sim.steps) as f64 / rate.max(1e-9),
         });
         if watch.finished(stop) {
             return Ok(());
@@ -389,7 +405,11 @@ pub fn compact(
         if watch.calm >= stop.window {
             start_settling(p, stop, watch)?;
         }
-        if checkpoint_every > 0 && checks % checkpoint_every == 0 {
+        if interrupted() {
+            checkpoint(p, watch).map_err(RunError::Io)?;
+            return Err(RunError::Interrupted { steps: p.sim.steps });
+        }
+        if checkpoint_every > 0 && checks.is_multiple_of(checkpoint_every) {
             checkpoint(p, watch).map_err(RunError::Io)?;
         }
     }
@@ -425,120 +445,6 @@ pub fn distribution_shift(prev: &[u16], now: &[u16]) -> f64 {
     moved as f64 / (2.0 * now.len() as f64)
 }
 
-const MAGIC: &[u8; 8] = b"PPCK0002";
-/// Checkpoints written before the settle phase existed: no phase field, all in compaction.
-const MAGIC_BEFORE_SETTLE: &[u8; 8] = b"PPCK0001";
-
-/// Serialises the dynamic state and the watch (the rest is rebuilt from the configuration).
-pub fn checkpoint_bytes(p: &Packing, w: &Watch) -> Vec<u8> {
-    let n = p.sim.len();
-    let mut b = Vec::with_capacity(64 + 48 * n + 2 * n);
-    b.extend_from_slice(MAGIC);
-    for x in [
-        p.sim.steps,
-        n as u64,
-        p.sim.wall.z.to_bits() as u64,
-        p.sim.wall.vz.to_bits() as u64,
-        u64::from(w.calm),
-        w.prev_phi.to_bits(),
-        u64::from(w.phase == Phase::Settle),
-    ] {
-        b.extend_from_slice(&x.to_le_bytes());
-    }
-    for x in &p.sim.positions {
-        for c in x {
-            b.extend_from_slice(&c.to_bits().to_le_bytes());
-        }
-    }
-    for v in &p.sim.velocities {
-        for c in v {
-            b.extend_from_slice(&c.to_bits().to_le_bytes());
-        }
-    }
-    b.extend_from_slice(&(w.prev_counts.len() as u64).to_le_bytes());
-    for c in &w.prev_counts {
-        b.extend_from_slice(&c.to_le_bytes());
-    }
-    b
-}
-
-/// Restores a checkpoint into a freshly set-up packing of the same configuration.
-pub fn restore(p: &mut Packing, bytes: &[u8]) -> Result<Watch, String> {
-    let mut at = 0usize;
-    let mut take = |k: usize| -> Result<&[u8], String> {
-        let s = bytes.get(at..at + k).ok_or("checkpoint is truncated")?;
-        at += k;
-        Ok(s)
-    };
-    let magic = take(8)?;
-    let has_phase = magic == MAGIC;
-    if !has_phase && magic != MAGIC_BEFORE_SETTLE {
-        return Err("not a polypack checkpoint (bad magic)".into());
-    }
-    let mut u = || -> Result<u64, String> {
-        Ok(u64::from_le_bytes(
-            take(8)?.try_into().map_err(|_| "truncated")?,
-        ))
-    };
-    let steps = u()?;
-    let n = u()? as usize;
-    if n != p.sim.len() {
-        return Err(format!(
-            "checkpoint holds {n} particles, the configuration {}",
-            p.sim.len()
-        ));
-    }
-    let wz = u()? as i64;
-    let wv = u()? as i64;
-    let calm = u()? as u32;
-    let prev_phi = f64::from_bits(u()?);
-    let phase = match if has_phase { u()? } else { 0 } {
-        0 => Phase::Compaction,
-        1 => Phase::Settle,
-        other => return Err(format!("checkpoint phase {other} is not 0 or 1")),
-    };
-    let mut read_i64 = || -> Result<i64, String> {
-        Ok(i64::from_le_bytes(
-            take(8)?.try_into().map_err(|_| "truncated")?,
-        ))
-    };
-    let mut pos = Vec::with_capacity(n);
-    for _ in 0..n {
-        pos.push([
-            Length::from_bits(read_i64()?),
-            Length::from_bits(read_i64()?),
-            Length::from_bits(read_i64()?),
-        ]);
-    }
-    let mut vel = Vec::with_capacity(n);
-    for _ in 0..n {
-        vel.push([
-            Speed::from_bits(read_i64()?),
-            Speed::from_bits(read_i64()?),
-            Speed::from_bits(read_i64()?),
-        ]);
-    }
-    let k = u64::from_le_bytes(take(8)?.try_into().map_err(|_| "truncated")?) as usize;
-    let mut prev_counts = Vec::with_capacity(k);
-    for _ in 0..k {
-        prev_counts.push(u16::from_le_bytes(
-            take(2)?.try_into().map_err(|_| "truncated")?,
-        ));
-    }
-    p.sim.positions = pos;
-    p.sim.velocities = vel;
-    p.sim.wall.z = Length::from_bits(wz);
-    p.sim.wall.vz = Speed::from_bits(wv);
-    p.sim.steps = steps;
-    p.sim.invalidate();
-    Ok(Watch {
-        calm,
-        prev_phi,
-        prev_counts,
-        phase,
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -564,40 +470,6 @@ mod tests {
         assert!(w.finished(&settles));
         w.calm -= 1;
         assert!(!w.finished(&settles) && !w.finished(&stops));
-    }
-
-    /// A checkpoint keeps the phase; one written before the settle phase existed (no phase
-    /// field, older magic) reads as compacting; an unknown phase is refused.
-    #[test]
-    fn checkpoints_keep_the_phase_and_read_the_older_format() {
-        let p = crate::packing::setup(
-            &crate::scene::Physics::default(),
-            1.0,
-            40,
-            1,
-            &crate::packing::Numerics::default(),
-        )
-        .expect("setup");
-        let w = Watch {
-            calm: 3,
-            prev_phi: 0.5,
-            prev_counts: vec![4, 6],
-            phase: Phase::Settle,
-        };
-        let bytes = checkpoint_bytes(&p, &w);
-        assert_eq!(restore(&mut p.clone(), &bytes), Ok(w.clone()));
-        // The phase is the seventh word after the magic.
-        let at = 8 + 6 * 8;
-        let mut old = MAGIC_BEFORE_SETTLE.to_vec();
-        old.extend_from_slice(&bytes[8..at]);
-        old.extend_from_slice(&bytes[at + 8..]);
-        let read = restore(&mut p.clone(), &old).expect("older format");
-        assert_eq!(read.phase, Phase::Compaction);
-        assert_eq!((read.calm, read.prev_counts), (3, vec![4, 6]));
-        let mut bad = bytes.clone();
-        bad[at] = 2;
-        let e = restore(&mut p.clone(), &bad).expect_err("phase 2");
-        assert!(e.contains("phase 2"), "{e}");
     }
 
     /// The settle flags refuse what they cannot mean, naming the flag.

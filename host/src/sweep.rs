@@ -3,12 +3,17 @@
 //! checkpoint, and the result is the same bits as an uninterrupted run.
 
 use crate::atomic;
+use crate::checkpoint::{encode, restore};
 use crate::config::RunConfig;
+use crate::limits::{check_memory, validate_threads};
+use crate::out_lock::OutLock;
 use crate::packing::check_particles;
 use crate::progress::Reporter;
-use crate::protocol::{checkpoint_bytes, compact, restore, Phase, Watch};
+use crate::protocol::{compact, RunError, Watch};
 use crate::report::{finish, BY_SIZE_HEADER, CONNECTIVITY_HEADER, SUMMARY_HEADER};
+use crate::resume::{plan, Start};
 use crate::scene::InputError;
+use crate::sweep_record::{PackingEntry, SweepRecord};
 use crate::thread_share::ThreadShare;
 use std::fs;
 use std::io;
@@ -34,6 +39,10 @@ pub struct Sweep {
     pub quiet: bool,
     /// Directory name of each job; empty: `alpha-<α>` (or `alpha-<α>-seed-<s>`).
     pub labels: Vec<String>,
+    /// Discard what the packing directories hold instead of refusing another job's packing.
+    pub restart: bool,
+    /// The whole sweep, when this is one share of it ([`Sweep::share`]).
+    pub whole: Option<SweepRecord>,
 }
 
 /// Why a sweep stopped.
@@ -43,6 +52,8 @@ pub enum SweepError {
     Input(InputError),
     /// A packing failed (exit code 1).
     Run(String),
+    /// Stopped by SIGINT or SIGTERM after writing its checkpoint (exit code 130).
+    Interrupted(String),
 }
 
 impl From<InputError> for SweepError {
@@ -61,27 +72,14 @@ pub fn packing_dir(out: &Path, cfg: &RunConfig, several_seeds: bool) -> PathBuf 
     }
 }
 
-/// Makes sure `out` exists and is writable before anything runs.
-pub fn prepare_out(out: &Path) -> Result<(), InputError> {
-    let unwritable = |e: io::Error| {
-        InputError(format!(
-            "--out = {} is not a writable directory: {e}",
-            out.display()
-        ))
-    };
-    fs::create_dir_all(out).map_err(unwritable)?;
-    let probe = out.join(".polypack-write-test");
-    fs::write(&probe, b"").map_err(unwritable)?;
-    fs::remove_file(&probe).map_err(unwritable)?;
-    Ok(())
-}
-
 impl Sweep {
     /// Share `i` of `n` (1-based) of the packings: packing `k` (sweep order) goes to share
     /// `k mod n + 1`. Each keeps the directory name it has in the whole sweep.
     pub fn share(mut self, i: usize, n: usize) -> Sweep {
-        let seeds: std::collections::BTreeSet<u64> = self.jobs.iter().map(|j| j.seed).collect();
-        let several = seeds.len() > 1;
+        let mut whole = self.record();
+        whole.shard = Some([i, n]);
+        self.whole = Some(whole);
+        let several = self.several_seeds();
         let names: Vec<String> = (0..self.jobs.len())
             .map(|k| self.dir_of(k, several))
             .map(|d| {
@@ -106,8 +104,40 @@ impl Sweep {
         self
     }
 
-    /// Validates every job up front, so bad input fails before anything is written.
-    pub fn validate(&self) -> Result<(), InputError> {
+    /// The record of this sweep's packings (`sweep.toml`).
+    pub fn record(&self) -> SweepRecord {
+        if let Some(whole) = &self.whole {
+            return whole.clone();
+        }
+        let several = self.several_seeds();
+        let packing = (0..self.jobs.len())
+            .map(|k| PackingEntry {
+                dir: self
+                    .dir_of(k, several)
+                    .file_name()
+                    .map(|f| f.to_string_lossy().into_owned())
+                    .unwrap_or_default(),
+                alpha: self.jobs[k].alpha,
+                seed: self.jobs[k].seed,
+                job: format!("{:016x}", self.jobs[k].identity().job),
+            })
+            .collect();
+        SweepRecord {
+            shard: None,
+            packing,
+        }
+    }
+
+    fn several_seeds(&self) -> bool {
+        let seeds: std::collections::BTreeSet<u64> = self.jobs.iter().map(|j| j.seed).collect();
+        seeds.len() > 1
+    }
+
+    /// Validates every job up front, reading but never writing: every flag, the memory the
+    /// packings need, and each scene as the core will build it (time-step bound, fixed-point
+    /// ranges, an `--init` file), so bad input fails before anything is written.
+    pub fn validate(&self, threads: usize) -> Result<(), InputError> {
+        validate_threads(threads)?;
         for j in &self.jobs {
             crate::scene::validate_alpha(j.alpha)?;
             j.physics.validate()?;
@@ -115,22 +145,43 @@ impl Sweep {
             j.stop.validate()?;
             check_particles(j.alpha, j.particles, self.force)?;
         }
+        let concurrent = threads.min(self.jobs.len()).max(1);
+        let largest = self.jobs.iter().map(|j| j.particles).max().unwrap_or(0);
+        check_memory(largest, concurrent, threads)?;
+        for j in &self.jobs {
+            j.prepare()?;
+        }
         Ok(())
     }
 
-    /// Runs every packing on one thread, then writes the sweep tables.
-    pub fn run(&self) -> Result<Vec<Vec<String>>, SweepError> {
-        self.run_parallel(1)
+    /// Validates, locks the output directory and runs the packings ([`Sweep::run_locked`]).
+    pub fn run_parallel(&self, threads: usize) -> Result<Vec<Vec<String>>, SweepError> {
+        self.validate(threads)?;
+        let lock = OutLock::acquire(&self.out)?;
+        self.run_locked(&lock, threads)
     }
 
     /// Runs the packings on up to `threads` worker threads (each packing is independent and
     /// deterministic, so the results do not depend on `threads`), then writes the sweep
-    /// tables in job order. Returns the summary rows.
-    pub fn run_parallel(&self, threads: usize) -> Result<Vec<Vec<String>>, SweepError> {
-        self.validate()?;
-        prepare_out(&self.out)?;
-        let seeds: std::collections::BTreeSet<u64> = self.jobs.iter().map(|j| j.seed).collect();
-        let several = seeds.len() > 1;
+    /// tables in job order; returns the summary rows. Every packing directory is checked
+    /// first ([`plan`]): a refusal leaves every file as it was. Call after
+    /// [`Sweep::validate`], holding the lock of the output directory.
+    pub fn run_locked(
+        &self,
+        lock: &OutLock,
+        threads: usize,
+    ) -> Result<Vec<Vec<String>>, SweepError> {
+        debug_assert_eq!(lock.dir(), self.out.as_path());
+        let several = self.several_seeds();
+        let starts = (0..self.jobs.len())
+            .map(|k| plan(&self.jobs[k], &self.dir_of(k, several), self.restart))
+            .map(|s| s.map(|s| std::sync::Mutex::new(Some(s))))
+            .collect::<Result<Vec<_>, InputError>>()?;
+        atomic::write(
+            &self.out.join(crate::sweep_record::FILE),
+            self.record().to_toml().as_bytes(),
+        )
+        .map_err(|e| SweepError::Run(format!("{}: {e}", self.out.display())))?;
         let reporter = Reporter::new(self.quiet);
         let next = std::sync::atomic::AtomicUsize::new(0);
         let results: Vec<Slot> = self
@@ -149,8 +200,17 @@ impl Sweep {
                     loop {
                         let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                         let Some(cfg) = self.jobs.get(k) else { break };
-                        let r =
-                            self.run_one(cfg, &self.dir_of(k, several), share.clone(), &reporter);
+                        let start = starts[k].lock().ok().and_then(|mut s| s.take());
+                        let r = match start {
+                            Some(start) => self.run_one(
+                                cfg,
+                                &self.dir_of(k, several),
+                                start,
+                                share.clone(),
+                                &reporter,
+                            ),
+                            None => Err(SweepError::Run("a sweep worker failed".into())),
+                        };
                         let failed = r.is_err();
                         if let Ok(mut slot) = results[k].lock() {
                             *slot = Some(r);
@@ -192,79 +252,46 @@ impl Sweep {
         &self,
         cfg: &RunConfig,
         dir: &Path,
+        start: Start,
         share: std::sync::Arc<ThreadShare>,
         reporter: &Reporter,
     ) -> Result<Vec<String>, SweepError> {
         let io = |e: io::Error| SweepError::Run(format!("{}: {e}", dir.display()));
-        fs::create_dir_all(dir).map_err(io)?;
-        let toml = cfg.to_toml();
-        let cfg_path = dir.join("config.toml");
-        let result = dir.join("result.csv");
-        let ckpt = dir.join("checkpoint.bin");
-        let same_text = fs::read_to_string(&cfg_path).is_ok_and(|old| old == toml);
-        let record = read_record(&cfg_path, cfg);
-        let same_job = same_text || record.as_ref() == Some(cfg);
-        // The same compaction with another settle phase (or none): its checkpoint is reused
-        // if it is still compacting, or finished the compaction without settling.
-        let same_compaction = !same_job && record.as_ref().is_some_and(|r| r.same_compaction(cfg));
-        if same_job && !same_text {
-            // Written by an older polypack with fewer keys (the missing ones at the defaults
-            // it ran with): the same job; the record is brought up to date.
-            atomic::write(&cfg_path, toml.as_bytes()).map_err(io)?;
-        }
-        if !same_job {
-            // A different (or no) job was here: start afresh, or from its compaction.
-            let _ = fs::remove_file(&result);
-            if !same_compaction {
-                let _ = fs::remove_file(&ckpt);
-            }
-            atomic::write(&cfg_path, toml.as_bytes()).map_err(io)?;
-        }
-        // A finished packing is skipped, unless its bulky outputs (not committed) are gone:
-        // then its final checkpoint is restored and they are written again, the same bits.
-        // A result written by an older polypack with other columns is analysed again too.
-        if same_job && result.exists() && dir.join("particles.csv").exists() {
-            let rows = read_rows(&result).map_err(io)?;
-            if let Some(r) = rows
-                .into_iter()
-                .next()
-                .filter(|r| r.len() == SUMMARY_HEADER.len())
-            {
+        let remove = |name: &str| match fs::remove_file(dir.join(name)) {
+            Err(e) if e.kind() != io::ErrorKind::NotFound => Err(io(e)),
+            _ => Ok(()),
+        };
+        let resumed = match start {
+            Start::Finished(row) => {
                 reporter.note(&format!(
                     "alpha {} seed {}: finished earlier, skipped",
                     cfg.alpha, cfg.seed
                 ));
-                return Ok(r);
+                return Ok(row);
             }
+            Start::Resume(c) => Some(*c),
+            Start::Fresh { .. } => None,
+        };
+        // A stale result goes before the new record is written, so that no moment shows one
+        // job's record beside another's result; a stale checkpoint goes too.
+        remove("result.csv")?;
+        if resumed.is_none() {
+            remove("checkpoint.bin")?;
+            remove("wall_time.txt")?;
         }
-        let mut p = cfg.setup()?;
+        fs::create_dir_all(dir).map_err(io)?;
+        atomic::write(&dir.join("config.toml"), cfg.to_toml().as_bytes()).map_err(io)?;
+        let mut p = cfg.prepare()?;
         p.sim.share_threads(share);
-        if let Some(path) = &cfg.init {
-            let text = fs::read_to_string(path).map_err(|e| {
-                SweepError::Input(InputError(format!("--init {}: {e}", path.display())))
-            })?;
-            let data = crate::lammps::parse_data(&text, path)?;
-            crate::lammps::load_state(&mut p, &data, path)?;
-        }
+        let id = cfg.identity();
         let mut watch = Watch::default();
         let mut wall_before = 0.0;
-        if (same_job || same_compaction) && ckpt.exists() {
-            let bytes = fs::read(&ckpt).map_err(io)?;
-            let mut resumed = p.clone();
-            watch = restore(&mut resumed, &bytes)
-                .map_err(|e| SweepError::Run(format!("{}: {e}", ckpt.display())))?;
-            if same_compaction && watch.phase == Phase::Settle {
-                // Settled under other settings: only the compaction was the same, and its end
-                // is not kept. Start afresh.
-                watch = Watch::default();
-            } else {
-                p = resumed;
-            }
-        }
-        if p.sim.steps > 0 {
+        if let Some(c) = resumed {
+            watch = c.apply(&mut p);
             wall_before = fs::read_to_string(dir.join("wall_time.txt"))
                 .ok()
-                .and_then(|s| s.trim().parse().ok())
+                .and_then(|s| s.trim().parse::<f64>().ok())
+                .filter(|w| w.is_finite() && *w >= 0.0)
                 .unwrap_or(0.0);
             reporter.note(&format!(
                 "alpha {} seed {}: resuming from step {}",
@@ -272,9 +299,10 @@ impl Sweep {
             ));
         }
         let start = Instant::now();
+        let ckpt = dir.join("checkpoint.bin");
         // The checkpoint and the wall time it took to get there, written together.
         let save_at = |p: &crate::packing::Packing, w: &Watch, wall: f64| -> io::Result<()> {
-            atomic::write(&ckpt, &checkpoint_bytes(p, w))?;
+            atomic::write(&ckpt, &encode(p, w, id))?;
             atomic::write(&dir.join("wall_time.txt"), format!("{wall}").as_bytes())
         };
         let mut save = |p: &crate::packing::Packing, w: &Watch| {
@@ -290,8 +318,15 @@ impl Sweep {
             CHECKPOINT_EVERY,
             &mut save,
             &mut progress,
+            &crate::interrupt::requested,
         )
-        .map_err(|e| SweepError::Run(format!("alpha {} seed {}: {e}", cfg.alpha, cfg.seed)))?;
+        .map_err(|e| {
+            let msg = format!("alpha {} seed {}: {e}", cfg.alpha, cfg.seed);
+            match e {
+                RunError::Interrupted { .. } => SweepError::Interrupted(msg),
+                _ => SweepError::Run(msg),
+            }
+        })?;
         // Regenerating the outputs of a finished packing adds nothing to its compaction time.
         // The final checkpoint records the same wall time as the result row, so a later
         // re-analysis from it reports that time exactly.
@@ -348,19 +383,9 @@ pub fn write_tables(out: &Path, finished: &[(PathBuf, Vec<String>)]) -> Result<(
     Ok(())
 }
 
-/// The job recorded in the configuration file at `path` (read as `--config` reads it), for
-/// comparing with `cfg`; `None` if there is none.
-fn read_record(path: &Path, cfg: &RunConfig) -> Option<RunConfig> {
-    let settings = crate::config_file::read(path).ok()?;
-    let mut old = RunConfig::default();
-    settings.apply(&mut old);
-    // The --init path is not recorded, only its file's hash.
-    old.init = cfg.init.clone();
-    Some(old)
-}
-
 /// The packing saved in a packing directory: its `config.toml` set up again and its
-/// `checkpoint.bin` restored (for exports, benchmarks and profiling of a finished state).
+/// `checkpoint.bin` restored, which must belong to that configuration (for exports,
+/// benchmarks and profiling of a finished state).
 pub fn load_packing(dir: &Path) -> Result<(RunConfig, crate::packing::Packing), InputError> {
     let settings = crate::config_file::read(&dir.join("config.toml"))?;
     let mut cfg = RunConfig::default();
@@ -372,11 +397,13 @@ pub fn load_packing(dir: &Path) -> Result<(RunConfig, crate::packing::Packing), 
             dir.display()
         )));
     }
+    check_particles(cfg.alpha, cfg.particles, true)?;
+    check_memory(cfg.particles, 1, 1)?;
     let mut p = cfg.setup()?;
     let ckpt = dir.join("checkpoint.bin");
     let bad = |e: String| InputError(format!("{}: {e}", ckpt.display()));
     let bytes = fs::read(&ckpt).map_err(|e| bad(e.to_string()))?;
-    restore(&mut p, &bytes).map_err(bad)?;
+    restore(&mut p, &bytes, cfg.identity()).map_err(|e| bad(e.to_string()))?;
     Ok((cfg, p))
 }
 
@@ -390,45 +417,4 @@ pub fn read_rows(path: &Path) -> io::Result<Vec<Vec<String>>> {
         out.push(rec.iter().map(str::to_string).collect());
     }
     Ok(out)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// A configuration file from an older polypack, without a key added since (here
-    /// `gravity`, at its default), is the same job; a changed value is not.
-    #[test]
-    fn an_older_record_without_a_new_key_is_the_same_job() {
-        let dir = std::env::temp_dir().join(format!("polypack-same-config-{}", std::process::id()));
-        fs::create_dir_all(&dir).expect("temp dir");
-        let path = dir.join("config.toml");
-        let cfg = RunConfig::default();
-        let without = |key: &str| -> String {
-            cfg.to_toml()
-                .lines()
-                .filter(|l| !l.starts_with(key))
-                .map(|l| format!("{l}\n"))
-                .collect()
-        };
-        let old = without("gravity");
-        assert_ne!(old, cfg.to_toml());
-        fs::write(&path, &old).expect("write");
-        assert_eq!(read_record(&path, &cfg).as_ref(), Some(&cfg));
-        let mut other = cfg.clone();
-        other.physics.gravity = 9.81;
-        assert_ne!(read_record(&path, &other).as_ref(), Some(&other));
-        other = cfg.clone();
-        other.stop.pc_tol = 1e-3;
-        assert_ne!(read_record(&path, &other).as_ref(), Some(&other));
-        // A record from before the settle phase ran without one: not today's job, but the
-        // same compaction.
-        fs::write(&path, without("settle_drag").replace("wall_tol", "#")).expect("write");
-        let record = read_record(&path, &cfg).expect("record");
-        assert_ne!(record, cfg);
-        assert_eq!((record.stop.settle_drag, record.stop.wall_tol), (0.0, 0.0));
-        assert!(record.same_compaction(&cfg));
-        assert!(!record.same_compaction(&other));
-        fs::remove_dir_all(&dir).expect("clean up");
-    }
 }

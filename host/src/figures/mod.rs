@@ -269,27 +269,19 @@ pub fn draw_all(dir: &Path, pdc_alpha: Option<f64>) -> Result<Vec<PathBuf>, Figu
     let conn = Table::read(&dir.join("connectivity.csv"))?;
     let by_size = Table::read(&dir.join("connectivity_by_size.csv"))?;
     let out = dir.join("figures");
-    std::fs::create_dir_all(&out).map_err(|e| io_error(&out, e))?;
     let seeds = seeds_per_alpha(&summary)?;
-    let mut written = Vec::new();
-    save(&out.join("fig3_phi.svg"), fig3(&summary), &mut written)?;
-    save(
-        &out.join("fig4_connectivity.svg"),
-        Ok(fig4(&conn, &seeds)?),
-        &mut written,
-    )?;
+    // Every figure is drawn before any is written: bad input leaves the old figures alone.
+    let mut drawn: Vec<(PathBuf, Result<String, String>)> = Vec::new();
+    drawn.push((out.join("fig3_phi.svg"), fig3(&summary)));
+    drawn.push((out.join("fig4_connectivity.svg"), Ok(fig4(&conn, &seeds)?)));
     let largest = seeds.keys().next_back().map_or(1.0, |k| alpha_of(*k));
     let a5 = pdc_alpha.unwrap_or(largest);
     let svg = fig5(&by_size, a5, &seeds).map_err(|e| FigureError {
         file: dir.join("connectivity_by_size.csv"),
         ..e
     })?;
-    save(
-        &out.join(format!("fig5_pdc_alpha-{a5}.svg")),
-        svg,
-        &mut written,
-    )?;
-    save(&out.join("fig7_pc456.svg"), fig7(&summary), &mut written)?;
+    drawn.push((out.join(format!("fig5_pdc_alpha-{a5}.svg")), svg));
+    drawn.push((out.join("fig7_pc456.svg"), fig7(&summary)));
 
     let mut packings: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| io_error(dir, e))?
@@ -311,19 +303,31 @@ pub fn draw_all(dir: &Path, pdc_alpha: Option<f64>) -> Result<Vec<PathBuf>, Figu
             .to_string();
         let (spheres, bonds) = packing_data(&p)?;
         let title = format!("{name}: slice through the middle (grey ∝ size)");
-        save(
-            &out.join(format!("fig1_slice_{name}.svg")),
+        drawn.push((
+            out.join(format!("fig1_slice_{name}.svg")),
             pictures::slice(&title, &spheres),
-            &mut written,
-        )?;
+        ));
         if !bonds.is_empty() {
             let title = format!("{name}: force chains (width ∝ normal force)");
-            save(
-                &out.join(format!("fig2_chains_{name}.svg")),
+            drawn.push((
+                out.join(format!("fig2_chains_{name}.svg")),
                 pictures::chains(&title, &spheres, &bonds),
-                &mut written,
-            )?;
+            ));
         }
+    }
+    let mut svgs = Vec::new();
+    for (path, svg) in drawn {
+        let svg = svg.map_err(|message| FigureError {
+            file: path.clone(),
+            line: 0,
+            message: format!("cannot draw: {message}"),
+        })?;
+        svgs.push((path, svg));
+    }
+    std::fs::create_dir_all(&out).map_err(|e| io_error(&out, e))?;
+    let mut written = Vec::new();
+    for (path, svg) in svgs {
+        save(&path, Ok(svg), &mut written)?;
     }
     Ok(written)
 }
