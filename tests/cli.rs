@@ -336,7 +336,7 @@ fn a_packing_compacted_without_settling_settles_on_to_the_bits_of_one_run() {
     assert!(
         refused
             .stderr
-            .contains("config.toml differs: stop.settle_drag 0.0 -> 0.2"),
+            .contains("config.toml differs: stop.settle_drag 0 -> 0.2"),
         "{}",
         refused.stderr
     );
@@ -432,13 +432,14 @@ fn table1_prints_the_papers_minimum_particle_numbers() {
 }
 
 /// Set in a child copy of this test binary: the `host` arguments it runs (tab-separated).
-const CHILD_ARGS: &str = "POLYPACK_TEST_HOST_ARGS";
+pub const CHILD_ARGS: &str = "POLYPACK_TEST_HOST_ARGS";
 
-/// Runs `host` with [`CHILD_ARGS`] when this binary was started as a child by
-/// [`a_killed_sweep_rerun_gives_the_uninterrupted_bits`]; otherwise does nothing.
+/// Runs `host` with [`CHILD_ARGS`] as the binary does (signal handlers installed) when this
+/// binary was started as a child by a test; otherwise does nothing.
 #[test]
 fn child_host_process() {
     if let Ok(args) = std::env::var(CHILD_ARGS) {
+        polypack_host::interrupt::install().expect("signal handlers");
         let o = host(&args.split('\t').collect::<Vec<_>>());
         std::process::exit(i32::from(o.code));
     }

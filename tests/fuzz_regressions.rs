@@ -2,7 +2,8 @@
 //! end in `Ok` or a typed error.
 
 use polypack_core::model::stable_dt_bound;
-use polypack_core::{Error, Force, Length, Model, ModelSpec, Ratio, Speed};
+use polypack_core::{Body, Error, Force, Length, Model, ModelSpec, Ratio, Speed};
+use polypack_host::step_error::StepError;
 
 /// `step_no_panic`, found in its first 30 s: a box of ~2.7e6 d_min per side on a wall of mass
 /// 1e-8 overflowed i128 in the wall's time-step bound (`attempt to multiply with overflow`).
@@ -98,7 +99,7 @@ fn an_out_of_range_state_is_refused_before_any_arithmetic() {
     sim.wall.z = Length::from_bits(i64::MIN);
     let r = sim.run(1);
     assert!(
-        matches!(r, Err(Error::OutOfBox { axis: 2, .. })),
+        matches!(r, Err(StepError::Core(Error::OutOfBox { axis: 2, .. }))),
         "got {r:?}"
     );
     let mut sim = scene.sim(vec![], &[[5.0, 5.0, 0.5]], &[[0.0; 3]], 10.0);
@@ -106,7 +107,13 @@ fn an_out_of_range_state_is_refused_before_any_arithmetic() {
     let before = sim.positions.clone();
     let r = sim.run(1);
     assert!(
-        matches!(r, Err(Error::BlowUp { particle: 0, .. })),
+        matches!(
+            r,
+            Err(StepError::Core(Error::BlowUp {
+                body: Body::Particle(0),
+                ..
+            }))
+        ),
         "got {r:?}"
     );
     assert_eq!(sim.positions, before, "a refused step moved the particle");
@@ -115,10 +122,10 @@ fn an_out_of_range_state_is_refused_before_any_arithmetic() {
     assert!(
         matches!(
             r,
-            Err(Error::OutOfBox {
-                particle: 0,
+            Err(StepError::Core(Error::OutOfBox {
+                body: Body::Particle(0),
                 axis: 0
-            })
+            }))
         ),
         "x < 0 must be refused, got {r:?}"
     );

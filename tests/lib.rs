@@ -6,6 +6,7 @@ mod cli;
 mod collision;
 mod drag;
 mod energy;
+mod faults;
 mod figures;
 mod fuzz_regressions;
 mod golden;

@@ -3,11 +3,12 @@
 //! stability table (`cargo test --test polypack stability -- --nocapture --test-threads 1`).
 
 use crate::support::Scene;
-use polypack_core::{Error, Length, Speed};
+use polypack_core::{Body, Error, Length, Speed};
 use polypack_host::packing::{setup, Numerics, Packing, SpecValues};
 use polypack_host::protocol::{compact, RunError, StopCriterion, Watch};
 use polypack_host::report::finish;
 use polypack_host::scene::Physics;
+use polypack_host::step_error::StepError;
 use std::time::Instant;
 
 /// Compacts `p` under `stop` with no checkpoints and no progress output.
@@ -317,7 +318,10 @@ fn a_time_step_above_the_bound_is_refused_with_the_bound() {
         ..Numerics::default()
     };
     let e = setup(&Physics::default(), 1.0, 100, 1, &num).expect_err("dt = contact time");
-    assert!(e.0.contains("exceeds the stability bound"), "{e}");
+    assert!(
+        e.0.contains("stability bound") && e.0.contains("the largest stable --dt-factor is 0.1837"),
+        "{e}"
+    );
     println!("| dt = contact time | error: {e} | 0 | - | - | - |");
 }
 
@@ -339,7 +343,13 @@ fn coincident_and_heavily_overlapping_centres_are_a_typed_error() {
         let before = sim.positions.clone();
         let r = sim.run(10);
         assert!(
-            matches!(r, Err(Error::ExcessiveOverlap { i: 0, j: 1 })),
+            matches!(
+                r,
+                Err(StepError::Core(Error::ExcessiveOverlap {
+                    i: 0,
+                    with: Body::Particle(1)
+                }))
+            ),
             "{case}: {r:?}"
         );
         assert_eq!(
@@ -418,7 +428,11 @@ fn a_huge_velocity_is_a_blow_up_naming_step_and_particle() {
     match &r {
         Err(RunError::Core {
             step: 0,
-            error: Error::BlowUp { particle: 7, .. },
+            error:
+                StepError::Core(Error::BlowUp {
+                    body: Body::Particle(7),
+                    ..
+                }),
         }) => {}
         other => panic!("expected a blow-up of particle 7 at step 0: {other:?}"),
     }

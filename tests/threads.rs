@@ -3,7 +3,8 @@
 //! the caller's edits between them.
 
 use crate::support::Scene;
-use polypack_core::Error;
+use polypack_core::{Body, Error};
+use polypack_host::step_error::StepError;
 
 /// A 10 × 10 × 4 simple-cubic stack of unit spheres, just touching, jiggled a little so that
 /// contacts differ, with heavy overlaps planted at `bad` (pairs of particle indices).
@@ -24,7 +25,7 @@ fn stack(bad: &[(usize, usize)]) -> Vec<[f64; 3]> {
     pos
 }
 
-fn first_error(pos: &[[f64; 3]], threads: usize) -> Result<(), Error> {
+fn first_error(pos: &[[f64; 3]], threads: usize) -> Result<(), StepError> {
     let scene = Scene {
         damping: 1.0,
         ..Scene::default()
@@ -47,7 +48,7 @@ fn a_failing_step_reports_the_same_error_on_any_number_of_threads() {
         let serial = first_error(&pos, 1);
         let lowest = bad.iter().map(|&(a, _)| a).min().expect("a bad pair");
         assert!(
-            matches!(serial, Err(Error::ExcessiveOverlap { i, .. }) if i == lowest),
+            matches!(serial, Err(StepError::Core(Error::ExcessiveOverlap { i, .. })) if i == lowest),
             "{bad:?}: {serial:?}"
         );
         for threads in [2, 3, 4] {
@@ -97,7 +98,7 @@ fn a_step_failing_in_the_kick_reports_the_same_error_on_any_number_of_threads() 
         let (serial, after_x, after_v) = run(1);
         let lowest = *fast.iter().min().expect("a fast particle");
         assert!(
-            matches!(serial, Err(Error::BlowUp { particle, .. }) if particle == lowest),
+            matches!(serial, Err(StepError::Core(Error::BlowUp { body: Body::Particle(p), .. })) if p == lowest),
             "{fast:?}: {serial:?}"
         );
         for threads in [2, 3, 4] {

@@ -16,6 +16,31 @@ pub enum Buffer {
     Contacts,
 }
 
+/// The body an error is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Body {
+    /// A particle, by index.
+    Particle(usize),
+    /// The bottom wall at z = 0.
+    BottomWall,
+    /// The top wall.
+    TopWall,
+    /// No body: a quantity of the scene as a whole (built in [`crate::Model::new`]).
+    Scene,
+}
+
+impl fmt::Display for Body {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Body::Particle(i) => write!(f, "particle {i}"),
+            Body::BottomWall => f.write_str("the bottom wall"),
+            Body::TopWall => f.write_str("the top wall"),
+            Body::Scene => f.write_str("the scene"),
+        }
+    }
+}
+
 /// Everything that can go wrong in the core. Every variant is a value: the core never panics
 /// on bad input and never wraps silently.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -34,8 +59,8 @@ pub enum Error {
     Overflow {
         /// What overflowed.
         quantity: &'static str,
-        /// The particle involved (`usize::MAX` for the top wall or none).
-        particle: usize,
+        /// The body whose quantity it is.
+        body: Body,
     },
     /// The time step exceeds the stability bound (both in reduced time units, raw Q32.32).
     UnstableTimeStep {
@@ -53,8 +78,8 @@ pub enum Error {
     },
     /// A particle moved faster than the step can resolve: the run is blowing up.
     BlowUp {
-        /// The particle (`usize::MAX` for the top wall).
-        particle: usize,
+        /// The particle or the top wall.
+        body: Body,
         /// Its speed component, Q16.48 bits.
         speed_bits: i64,
         /// The limit, Q16.48 bits.
@@ -63,16 +88,16 @@ pub enum Error {
     /// Two bodies overlap by more than half the sum of their radii (or a particle by more than
     /// its radius into a wall): the contact model no longer applies.
     ExcessiveOverlap {
-        /// First particle.
+        /// The particle.
         i: usize,
-        /// Second particle, or `usize::MAX` for a wall.
-        j: usize,
+        /// What it overlaps: another particle or a wall.
+        with: Body,
     },
     /// A particle lies outside the cell the neighbour search can bin: x and y must be in
     /// `[0, L)`, z within `±2^20 d_min`.
     OutOfBox {
-        /// The particle.
-        particle: usize,
+        /// The particle or the top wall.
+        body: Body,
         /// The axis (0, 1, 2 for x, y, z).
         axis: usize,
     },
@@ -89,11 +114,8 @@ impl fmt::Display for Error {
                 f,
                 "buffer {buffer:?} too small: {needed} elements needed, {provided} provided"
             ),
-            Error::Overflow { quantity, particle } => {
-                write!(
-                    f,
-                    "fixed-point overflow of {quantity} at particle {particle}"
-                )
+            Error::Overflow { quantity, body } => {
+                write!(f, "fixed-point overflow of {quantity} at {body}")
             }
             Error::UnstableTimeStep {
                 dt_bits,
@@ -108,30 +130,27 @@ impl fmt::Display for Error {
                 write!(f, "invalid parameter {name}: allowed {allowed}")
             }
             Error::BlowUp {
-                particle,
+                body,
                 speed_bits,
                 limit_bits,
             } => write!(
                 f,
-                "blow-up: particle {particle} speed {} exceeds the limit {} d_min/T",
+                "blow-up: {body} speed {} exceeds the limit {} d_min/T",
                 crate::units::Speed::from_bits(speed_bits),
                 crate::units::Speed::from_bits(limit_bits)
             ),
-            Error::OutOfBox { particle, axis } => write!(
+            Error::OutOfBox { body, axis } => write!(
                 f,
-                "particle {particle} lies outside the cell along {} (x and y must be in [0, L), z within 2^20 d_min)",
+                "{body} lies outside the cell along {} (x and y must be in [0, L), z within 2^20 d_min)",
                 ["x", "y", "z"][axis.min(2)]
             ),
-            Error::ExcessiveOverlap { i, j } => {
-                if j == usize::MAX {
-                    write!(f, "particle {i} overlaps a wall by more than its radius")
-                } else {
-                    write!(
-                        f,
-                        "particles {i} and {j} overlap by more than half their radii sum"
-                    )
-                }
-            }
+            Error::ExcessiveOverlap { i, with } => match with {
+                Body::Particle(j) => write!(
+                    f,
+                    "particles {i} and {j} overlap by more than half their radii sum"
+                ),
+                wall => write!(f, "particle {i} overlaps {wall} by more than its radius"),
+            },
         }
     }
 }

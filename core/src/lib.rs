@@ -39,7 +39,7 @@ pub mod vectors;
 
 pub use classes::{ClassMap, PerParticle, Uniform};
 pub use contacts::{count_contacts, Contact, ContactPartner, ContactTotals};
-pub use error::Error;
+pub use error::{Body, Error};
 pub use model::{Model, ModelSpec, MAX_CLASSES};
 pub use neighbor::{ListState, NeighborBuffers, NeighborList};
 pub use state::{State, TopWall};

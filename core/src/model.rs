@@ -1,6 +1,6 @@
 //! The immutable description of a scene and the per-class tables derived from it once.
 
-use crate::error::Error;
+use crate::error::{Body, Error};
 use crate::units::{Force, Length, Ratio, KICK_FRAC, LENGTH_FRAC, RATIO_FRAC, SPEED_FRAC};
 
 /// Most size classes a model can hold.
@@ -116,7 +116,7 @@ fn invalid(name: &'static str, allowed: &'static str) -> Error {
 fn overflow(quantity: &'static str) -> Error {
     Error::Overflow {
         quantity,
-        particle: usize::MAX,
+        body: Body::Scene,
     }
 }
 

@@ -14,7 +14,7 @@
 //! build, so any pair not in the list is still apart.
 
 use crate::classes::ClassMap;
-use crate::error::{Buffer, Error};
+use crate::error::{Body, Buffer, Error};
 use crate::model::{Model, MAX_LEVELS};
 use crate::pair::{norm2, separation};
 use crate::units::Length;
@@ -231,12 +231,15 @@ impl<'a> NeighborList<'a> {
             let x = positions.at(i);
             for axis in 0..2 {
                 if !(0..model.box_len[axis]).contains(&x[axis].to_bits()) {
-                    return Err(Error::OutOfBox { particle: i, axis });
+                    return Err(Error::OutOfBox {
+                        body: Body::Particle(i),
+                        axis,
+                    });
                 }
             }
             if x[2].to_bits().unsigned_abs() > z_limit as u64 {
                 return Err(Error::OutOfBox {
-                    particle: i,
+                    body: Body::Particle(i),
                     axis: 2,
                 });
             }

@@ -25,7 +25,7 @@
 //! With `c_n = 0` none of this work is done (a separate monomorphised kernel).
 
 use crate::classes::ClassMap;
-use crate::error::{Buffer, Error};
+use crate::error::{Body, Buffer, Error};
 use crate::model::Model;
 use crate::neighbor::NeighborList;
 use crate::overlap::overlap_and_inverse;
@@ -67,8 +67,21 @@ const DRIFT_SHIFT: u32 = SPEED_FRAC + RATIO_FRAC - LENGTH_FRAC;
 /// Shift of `F · dt/m` (Q24.40 · Q.60) down to a speed.
 const KICK_SHIFT: u32 = FORCE_FRAC + KICK_FRAC - SPEED_FRAC;
 
+/// The body of index `i` in the step's own numbering ([`NONE`] = the top wall).
+#[cold]
+fn body(i: usize) -> Body {
+    if i == NONE {
+        Body::TopWall
+    } else {
+        Body::Particle(i)
+    }
+}
+
 fn overflow(quantity: &'static str, particle: usize) -> Error {
-    Error::Overflow { quantity, particle }
+    Error::Overflow {
+        quantity,
+        body: body(particle),
+    }
 }
 
 #[inline(always)]
@@ -225,7 +238,7 @@ fn check_state<V: Vectors<Speed> + ?Sized>(
     }
     if wall.z.to_bits().unsigned_abs() > 1u64 << (LENGTH_FRAC + 20) {
         return Err(Error::OutOfBox {
-            particle: NONE,
+            body: Body::TopWall,
             axis: 2,
         });
     }
@@ -276,7 +289,10 @@ where
             let (delta, inv) =
                 overlap_and_inverse(s, model.contact2[ci][cj], r2, model.pair_inverse[ci][cj]);
             if 2 * delta > s {
-                return Err(Error::ExcessiveOverlap { i, j });
+                return Err(Error::ExcessiveOverlap {
+                    i,
+                    with: Body::Particle(j),
+                });
             }
             let mut f = delta << ELASTIC_SHIFT;
             if DAMPED {
@@ -313,7 +329,10 @@ where
         let delta = ri - z;
         if delta > 0 {
             if delta > ri {
-                return Err(Error::ExcessiveOverlap { i, j: NONE });
+                return Err(Error::ExcessiveOverlap {
+                    i,
+                    with: Body::BottomWall,
+                });
             }
             let mut f = (delta as i128) << ELASTIC_SHIFT;
             if DAMPED {
@@ -331,7 +350,10 @@ where
         let delta = z + ri - wall_z;
         if delta > 0 {
             if delta > ri {
-                return Err(Error::ExcessiveOverlap { i, j: NONE });
+                return Err(Error::ExcessiveOverlap {
+                    i,
+                    with: Body::TopWall,
+                });
             }
             let mut f = (delta as i128) << ELASTIC_SHIFT;
             if DAMPED {
@@ -429,7 +451,7 @@ pub fn kick_velocities<C: ClassMap, V: Vectors<Speed> + ?Sized>(
 
 fn blow_up(model: &Model, particle: usize, speed: i64) -> Error {
     Error::BlowUp {
-        particle,
+        body: body(particle),
         speed_bits: speed,
         limit_bits: model.speed_limit,
     }

@@ -4,7 +4,7 @@
 //! thread's sums can also clear it, and no buffer has to be zeroed whole, from one core, every
 //! step.
 
-use crate::error::Error;
+use crate::error::{Body, Error};
 
 /// Per-particle force sums (raw [`crate::Force`] bits) and dashpot sums (raw Q32.32) that the
 /// force kernel adds into.
@@ -26,7 +26,7 @@ pub trait ForceSums {
 pub fn checked_sum(acc: i64, x: i64, i: usize) -> Result<i64, Error> {
     acc.checked_add(x).ok_or(Error::Overflow {
         quantity: "force sum",
-        particle: i,
+        body: Body::Particle(i),
     })
 }
 

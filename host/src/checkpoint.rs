@@ -188,6 +188,12 @@ pub fn decode(bytes: &[u8], particles: usize) -> Result<Checkpoint, CheckpointEr
             String::from_utf8_lossy(&magic[4..]).into_owned(),
         ));
     }
+    if bytes.len() < HEADER {
+        return Err(CheckpointError::Length {
+            expected: HEADER as u64,
+            found: bytes.len() as u64,
+        });
+    }
     let mut header = Reader { bytes, at: 8 };
     let (job, compaction) = (header.u64()?, header.u64()?);
     let (len, checksum) = (header.u64()?, header.u64()?);

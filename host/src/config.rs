@@ -197,3 +197,61 @@ pub fn init_fnv(bytes: &[u8]) -> u64 {
     }
     (h & ((1 << 52) - 1)).max(1)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Raising `max_steps` keeps the job; every input that changes the trajectory changes
+    /// it; the settle settings change the job but not the compaction.
+    #[test]
+    fn the_job_hash_leaves_out_only_the_step_limit() {
+        let base = RunConfig::default();
+        let id = base.identity();
+        let mut c = base.clone();
+        c.stop.max_steps += 1;
+        assert_eq!(c.identity(), id);
+        type Change = (&'static str, fn(&mut RunConfig));
+        let changes: Vec<Change> = vec![
+            ("alpha", |c| c.alpha = 2.0),
+            ("particles", |c| c.particles += 1),
+            ("seed", |c| c.seed += 1),
+            ("init_fnv", |c| c.init_fnv = 5),
+            ("kn", |c| c.physics.stiffness *= 2.0),
+            ("cn", |c| c.physics.damping *= 2.0),
+            ("density", |c| c.physics.density *= 2.0),
+            ("sigma", |c| c.physics.stress *= 2.0),
+            ("d_max", |c| c.physics.d_max *= 2.0),
+            ("gravity", |c| c.physics.gravity = 9.81),
+            ("dt_factor", |c| c.numerics.dt_factor /= 2.0),
+            ("skin", |c| c.numerics.skin /= 2.0),
+            ("wall_mass_ratio", |c| c.numerics.wall_mass_ratio /= 2.0),
+            ("gas_fraction", |c| c.numerics.gas_fraction /= 2.0),
+            ("damping_ratio_cap", |c| c.numerics.damping_ratio_cap /= 2.0),
+            ("drag", |c| c.numerics.drag = 0.1),
+            ("wall_speed_cap", |c| c.numerics.wall_speed_cap /= 2.0),
+            ("check_every", |c| c.stop.check_every += 1),
+            ("ke_tol", |c| c.stop.ke_tol /= 2.0),
+            ("phi_tol", |c| c.stop.phi_tol /= 2.0),
+            ("net_tol", |c| c.stop.net_tol /= 2.0),
+            ("pc_tol", |c| c.stop.pc_tol /= 2.0),
+            ("window", |c| c.stop.window += 1),
+        ];
+        for (name, change) in changes {
+            let mut c = base.clone();
+            change(&mut c);
+            let other = c.identity();
+            assert_ne!(other.job, id.job, "{name}");
+            assert_ne!(other.compaction, id.compaction, "{name}");
+        }
+        for change in [
+            |c: &mut RunConfig| c.stop.settle_drag = 0.0,
+            |c: &mut RunConfig| c.stop.wall_tol = 0.0,
+        ] {
+            let mut c = base.clone();
+            change(&mut c);
+            assert_ne!(c.identity().job, id.job);
+            assert_eq!(c.identity().compaction, id.compaction);
+        }
+    }
+}

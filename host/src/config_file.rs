@@ -247,14 +247,17 @@ fn flatten(config: &RunConfig) -> Vec<(String, String)> {
     let table: toml::Table = toml::from_str(&write(config)).unwrap_or_default();
     // Written only for an imported state: compared explicitly (0 = none).
     let mut out = vec![("init_fnv".to_string(), config.init_fnv.to_string())];
+    let shown = |v: &toml::Value| match v {
+        toml::Value::Float(f) => crate::scene::show(*f),
+        other => other.to_string(),
+    };
     for (k, v) in &table {
         match v {
-            toml::Value::Table(t) => out.extend(
-                t.iter()
-                    .map(|(kk, vv)| (format!("{k}.{kk}"), vv.to_string())),
-            ),
+            toml::Value::Table(t) => {
+                out.extend(t.iter().map(|(kk, vv)| (format!("{k}.{kk}"), shown(vv))))
+            }
             _ if k == "version" || k == "init_fnv" => {}
-            _ => out.push((k.clone(), v.to_string())),
+            _ => out.push((k.clone(), shown(v))),
         }
     }
     out
@@ -365,6 +368,12 @@ mod tests {
         b.seed = 3;
         let d = differences(&base(), &b);
         assert_eq!(d, ["numerics.dt_factor 0.02 -> 0.5", "seed 1 -> 3"]);
+        b.stop.ke_tol = 1e-300;
+        let d = differences(&base(), &b);
+        assert!(
+            d.contains(&"stop.ke_tol 0.00001 -> 1e-300".to_string()),
+            "{d:?}"
+        );
         assert!(differences(&b, &b).is_empty());
     }
 }

@@ -55,10 +55,12 @@ pub fn data_file(p: &Packing) -> String {
 /// An atom of a LAMMPS data file (SI units).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Atom {
-    /// Atom ID.
+    /// Atom ID (positive, as LAMMPS numbers them).
     pub id: u64,
     /// Diameter, m.
     pub diameter: f64,
+    /// Density, kg/m³.
+    pub density: f64,
     /// Centre, m.
     pub x: [f64; 3],
     /// Velocity, m/s (zero when the file has no Velocities section).
@@ -76,7 +78,10 @@ pub struct DataFile {
 
 /// Reads a LAMMPS data file as `write_data` writes it for atom_style sphere: the header's
 /// atom count and box bounds, `Atoms # sphere` lines `id type diameter density x y z [ix iy
-/// iz]`, and optional `Velocities` lines `id vx vy vz [wx wy wz]`. Errors name the line.
+/// iz]`, and optional `Velocities` lines `id vx vy vz [wx wy wz]`. Every field is checked:
+/// ids and types positive integers, diameters and densities positive, coordinates finite,
+/// image flags integers (0 in z, which has walls); a triclinic box (`xy xz yz`) cannot be
+/// represented and is refused. Errors name the line.
 pub fn parse_data(text: &str, file: &std::path::Path) -> Result<DataFile, InputError> {
     let at =
         |line: usize, msg: String| InputError(format!("{} line {line}: {msg}", file.display()));
@@ -123,13 +128,33 @@ pub fn parse_data(text: &str, file: &std::path::Path) -> Result<DataFile, InputE
             continue;
         }
         let f: Vec<&str> = content.split_whitespace().collect();
+        let positive = |line: usize, s: &str, what: &str| {
+            s.parse::<u64>()
+                .ok()
+                .filter(|&v| v >= 1)
+                .ok_or_else(|| at(line, format!("`{s}` is not an {what} (a positive integer)")))
+        };
         match section {
             "" => {
                 if f.len() == 2 && f[1] == "atoms" {
-                    count = Some(
-                        f[0].parse::<usize>()
-                            .map_err(|_| at(line, format!("`{}` is not an atom count", f[0])))?,
-                    );
+                    let n = f[0]
+                        .parse::<usize>()
+                        .map_err(|_| at(line, format!("`{}` is not an atom count", f[0])))?;
+                    if n > crate::limits::MAX_PARTICLES {
+                        return Err(at(
+                            line,
+                            format!(
+                                "{n} atoms: at most {} particles",
+                                crate::limits::MAX_PARTICLES
+                            ),
+                        ));
+                    }
+                    count = Some(n);
+                } else if f.len() == 6 && f[3..] == ["xy", "xz", "yz"] {
+                    return Err(at(
+                        line,
+                        "a triclinic box (xy xz yz) cannot be represented: polypack's cell is orthogonal".into(),
+                    ));
                 } else if f.len() == 4 && f[3].ends_with("hi") {
                     let axis = ["xhi", "yhi", "zhi"].iter().position(|a| *a == f[3]);
                     if let Some(a) = axis {
@@ -144,12 +169,26 @@ pub fn parse_data(text: &str, file: &std::path::Path) -> Result<DataFile, InputE
                         format!("{} fields: atom_style sphere has id type diameter density x y z [ix iy iz]", f.len()),
                     ));
                 }
-                let id = f[0]
-                    .parse::<u64>()
-                    .map_err(|_| at(line, format!("`{}` is not an atom id", f[0])))?;
+                let id = positive(line, f[0], "atom id")?;
+                positive(line, f[1], "atom type")?;
+                let [diameter, density] =
+                    [(f[2], "diameter"), (f[3], "density")].map(|(s, what)| {
+                        num(line, s).and_then(|v| {
+                            if v > 0.0 {
+                                Ok(v)
+                            } else {
+                                Err(at(line, format!("{what} `{s}` must be > 0")))
+                            }
+                        })
+                    });
                 let x = [num(line, f[4])?, num(line, f[5])?, num(line, f[6])?];
                 // Image flags only say how often an atom crossed the periodic seams: positions
                 // inside the box are all a packing needs, but z has walls, not a seam.
+                for flag in f.iter().skip(7) {
+                    if flag.parse::<i64>().is_err() {
+                        return Err(at(line, format!("image flag `{flag}` is not an integer")));
+                    }
+                }
                 if f.len() == 10 && f[9] != "0" {
                     return Err(at(
                         line,
@@ -158,18 +197,27 @@ pub fn parse_data(text: &str, file: &std::path::Path) -> Result<DataFile, InputE
                 }
                 atoms.push(Atom {
                     id,
-                    diameter: num(line, f[2])?,
+                    diameter: diameter?,
+                    density: density?,
                     x,
                     v: [0.0; 3],
                 });
             }
             "velocities" => {
-                if f.len() < 4 {
-                    return Err(at(line, "a velocity line needs id vx vy vz".into()));
+                if f.len() != 4 && f.len() != 7 {
+                    return Err(at(
+                        line,
+                        format!(
+                            "{} fields: a velocity line is id vx vy vz [wx wy wz]",
+                            f.len()
+                        ),
+                    ));
                 }
-                let id = f[0]
-                    .parse::<u64>()
-                    .map_err(|_| at(line, format!("`{}` is not an atom id", f[0])))?;
+                let id = positive(line, f[0], "atom id")?;
+                // Frictionless spheres do not rotate: angular velocities must only be numbers.
+                for w in f.iter().skip(4) {
+                    num(line, w)?;
+                }
                 velocities.push((
                     id,
                     [num(line, f[1])?, num(line, f[2])?, num(line, f[3])?],
@@ -197,6 +245,14 @@ pub fn parse_data(text: &str, file: &std::path::Path) -> Result<DataFile, InputE
         })
     };
     let bounds = [b(0)?, b(1)?, b(2)?];
+    for (a, (lo, hi)) in bounds.iter().enumerate() {
+        if hi <= lo {
+            return Err(whole(format!(
+                "the box is empty along {}: {lo:e} to {hi:e}",
+                ["x", "y", "z"][a]
+            )));
+        }
+    }
     atoms.sort_by_key(|a| a.id);
     if let Some(w) = atoms.windows(2).find(|w| w[0].id == w[1].id) {
         return Err(whole(format!("atom id {} appears twice", w[0].id)));
@@ -234,8 +290,21 @@ pub fn load_state(
         )));
     }
     let diameters = &r.diameters;
+    let density = r.m_min / (std::f64::consts::PI / 6.0 * d_min * d_min * d_min);
     let mut classes = Vec::with_capacity(data.atoms.len());
     for a in &data.atoms {
+        if (a.density - density).abs() > 1e-9 * density {
+            return Err(err(format!(
+                "atom {} has density {:e} kg/m^3; the configuration's particles all have {:e} kg/m^3 (--density)",
+                a.id, a.density, density
+            )));
+        }
+        if !(z0..=z1).contains(&a.x[2]) {
+            return Err(err(format!(
+                "atom {} lies at z = {:e} m, outside the walls at zlo {z0:e} and zhi {z1:e}",
+                a.id, a.x[2]
+            )));
+        }
         let d = a.diameter / d_min;
         let c = diameters
             .iter()

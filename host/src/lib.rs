@@ -29,6 +29,7 @@ pub mod shared_vectors;
 pub mod sim;
 pub mod spec;
 pub mod spin_barrier;
+pub mod step_error;
 pub mod storage_order;
 pub mod sweep;
 pub mod sweep_record;

@@ -1,7 +1,7 @@
 //! Sets up one packing: size classes, reduced units, box, core model and the initial gas.
 
 use crate::placement;
-use crate::scene::{class_counts, np_min, validate_alpha, InputError, Physics, Reduced};
+use crate::scene::{class_counts, np_min, show, validate_alpha, InputError, Physics, Reduced};
 use crate::sim::Simulation;
 use polypack_core::{Force, Length, Model, ModelSpec, Ratio, TopWall};
 
@@ -55,25 +55,26 @@ impl Numerics {
         if !(self.damping_ratio_cap.is_finite() && (0.0..=1e6).contains(&self.damping_ratio_cap)) {
             return Err(InputError(format!(
                 "--damping-ratio-cap = {} is not allowed: must be in [0, 1e6] (0 = no cap)",
-                self.damping_ratio_cap
+                show(self.damping_ratio_cap)
             )));
         }
         if !(self.wall_speed_cap.is_finite() && (0.0..=1e3).contains(&self.wall_speed_cap)) {
             return Err(InputError(format!(
                 "--wall-speed-cap = {} m/s is not allowed: must be in [0, 1000] (0 = no cap)",
-                self.wall_speed_cap
+                show(self.wall_speed_cap)
             )));
         }
         if !(self.drag.is_finite() && (0.0..=10.0).contains(&self.drag)) {
             return Err(InputError(format!(
                 "--drag = {} is not allowed: must be in [0, 10] (0 = no drag)",
-                self.drag
+                show(self.drag)
             )));
         }
         for (name, v, lo, hi) in checks {
             if !(v.is_finite() && v > lo && v <= hi) {
                 return Err(InputError(format!(
-                    "{name} = {v} is not allowed: must be in ({lo}, {hi}]"
+                    "{name} = {} is not allowed: must be in ({lo}, {hi}]",
+                    show(v)
                 )));
             }
         }
@@ -214,9 +215,56 @@ pub fn check_particles(alpha: f64, n: usize, force: bool) -> Result<(), InputErr
     Ok(())
 }
 
+/// The core's refusal of a scene, in terms of the flags that set it.
+fn scene_error(e: polypack_core::Error, num: &Numerics, contact_time: f64) -> InputError {
+    use polypack_core::Error;
+    match e {
+        Error::UnstableTimeStep { bound_bits, .. } => {
+            let largest = Ratio::from_bits(bound_bits).to_num::<f64>() / contact_time;
+            let allowed = if bound_bits > 0 {
+                // Rounded down to four digits, so that the value shown is itself stable.
+                let scale = 10f64.powi(3 - largest.log10().floor() as i32);
+                let shown = (largest * scale).floor() / scale;
+                format!("the largest stable --dt-factor is {}", show(shown))
+            } else {
+                "the bound is below the time step's resolution: no --dt-factor is stable".into()
+            };
+            InputError(format!(
+                "--dt-factor = {} is not allowed here: the time step exceeds this scene's stability bound (the lightest body on its stiffest contact: the smallest particles, or the top wall when --wall-mass-ratio is small); {allowed}",
+                show(num.dt_factor)
+            ))
+        }
+        Error::InvalidParameter { name, allowed } => {
+            let source = match name {
+                "dt" => "the time step (from --dt-factor)",
+                "skin" => "--skin",
+                "box" => "the box (from --particles and --alpha)",
+                "damping" => "the damping (from --cn)",
+                "drag" => "--drag",
+                "wall_mass" => "the wall mass (from --wall-mass-ratio)",
+                "wall_load" => "the wall load (from --sigma)",
+                "wall_speed_cap" => "--wall-speed-cap",
+                "damping_ratio_cap" => "--damping-ratio-cap",
+                _ => "the size classes (from --alpha)",
+            };
+            InputError(format!(
+                "{source} is not allowed: in reduced units it must be {allowed}"
+            ))
+        }
+        other => InputError(format!("invalid scene: {other}")),
+    }
+}
+
+/// `v` in the fixed-point type `T`; `name` says what it is and which flags it comes from.
 fn fixed<T: fixed::traits::Fixed>(name: &str, v: f64) -> Result<T, InputError> {
-    T::checked_from_num(v)
-        .ok_or_else(|| InputError(format!("{name} = {v} is out of the fixed-point range")))
+    T::checked_from_num(v).ok_or_else(|| {
+        InputError(format!(
+            "{name} = {} is out of the fixed-point range [{:e}, {:e}]",
+            show(v),
+            T::MIN.to_num::<f64>(),
+            T::MAX.to_num::<f64>()
+        ))
+    })
 }
 
 /// Builds the packing: classes, box (x-y side chosen so the final packing is about cubic),
@@ -257,29 +305,38 @@ pub fn setup(
         .iter()
         .map(|m| fixed("mass", *m))
         .collect::<Result<_, _>>()?;
-    let side_fx: Length = fixed("box side", side)?;
+    let side_fx: Length = fixed("the box side in d_min (from --particles and --alpha)", side)?;
     let spec = ModelSpec {
         radii: &radii,
         masses: &mass_fx,
         box_x: side_fx,
         box_y: side_fx,
-        damping: fixed("--cn (reduced)", reduced.damping)?,
+        damping: fixed(
+            "the reduced damping c_n / sqrt(k_n m_min) (from --cn, --kn, --density, --d-max)",
+            reduced.damping,
+        )?,
         damping_ratio_cap: fixed("--damping-ratio-cap", num.damping_ratio_cap)?,
-        drag: fixed("--drag (reduced)", num.drag / reduced.contact_time())?,
-        dt: fixed("dt", dt)?,
+        drag: fixed("--drag per contact time", num.drag / reduced.contact_time())?,
+        dt: fixed("the time step (from --dt-factor)", dt)?,
         skin: fixed("--skin", num.skin)?,
-        wall_mass: fixed("wall mass", wall_mass)?,
-        wall_load: fixed::<Force>("--sigma (reduced load)", reduced.stress * side * side)?,
+        wall_mass: fixed(
+            "the wall mass in m_min (from --wall-mass-ratio, --particles, --alpha)",
+            wall_mass,
+        )?,
+        wall_load: fixed::<Force>(
+            "the reduced load sigma d_min L^2 / k_n (from --sigma, --kn, --d-max, --particles)",
+            reduced.stress * side * side,
+        )?,
         wall_speed_cap: fixed(
-            "--wall-speed-cap (reduced)",
+            "the reduced wall speed cap (from --wall-speed-cap, --kn, --density, --d-max)",
             num.wall_speed_cap * reduced.time / reduced.d_min,
         )?,
         gravity_kick: fixed(
-            "--gravity (reduced, per step)",
+            "the reduced gravity kick per step (from --gravity, --kn, --density, --d-max, --dt-factor)",
             -reduced.gravity(physics) * dt,
         )?,
     };
-    let model = Model::new(&spec).map_err(|e| InputError(format!("invalid scene: {e}")))?;
+    let model = Model::new(&spec).map_err(|e| scene_error(e, num, reduced.contact_time()))?;
     let spec_values = SpecValues {
         radii: radii.clone(),
         masses: mass_fx.clone(),
@@ -306,7 +363,10 @@ pub fn setup(
         .iter()
         .map(|&c| radii[c as usize].to_bits())
         .collect();
-    let h: Length = fixed("initial height", height)?;
+    let h: Length = fixed(
+        "the initial gas height in d_min (from --gas-fraction and --particles)",
+        height,
+    )?;
     let positions =
         placement::place(&radius_bits, box_len, h.to_bits(), seed).map_err(InputError)?;
     if counts.len() == 1 {

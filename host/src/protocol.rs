@@ -81,7 +81,7 @@ impl StopCriterion {
             ("--pc-tol", self.pc_tol),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return bad(name, v.to_string(), "a finite number >= 0");
+                return bad(name, crate::scene::show(v), "a finite number >= 0");
             }
         }
         if self.window == 0 {
@@ -90,14 +90,14 @@ impl StopCriterion {
         if !(self.settle_drag.is_finite() && (0.0..=10.0).contains(&self.settle_drag)) {
             return bad(
                 "--settle-drag",
-                self.settle_drag.to_string(),
+                crate::scene::show(self.settle_drag),
                 "in [0, 10] (0 = keep the drag)",
             );
         }
         if !(self.wall_tol.is_finite() && (0.0..1.0).contains(&self.wall_tol)) {
             return bad(
                 "--wall-tol",
-                self.wall_tol.to_string(),
+                crate::scene::show(self.wall_tol),
                 "in [0, 1) (0 = no wall test)",
             );
         }
@@ -218,12 +218,12 @@ impl fmt::Display for Progress {
 /// Why a compaction did not finish.
 #[derive(Debug)]
 pub enum RunError {
-    /// The core refused a step.
+    /// A step failed (the core refused it, or its threads failed).
     Core {
         /// Step at which it happened.
         step: u64,
         /// The error.
-        error: polypack_core::Error,
+        error: crate::step_error::StepError,
     },
     /// The stop criterion was not met within `max_steps`.
     NotConverged {
@@ -294,7 +294,7 @@ fn settle_drag(p: &mut Packing, stop: &StopCriterion) -> Result<(), RunError> {
         p.set_drag(stop.settle_drag)
             .map_err(|error| RunError::Core {
                 step: p.sim.steps,
-                error,
+                error: error.into(),
             })?;
     }
     Ok(())
@@ -359,7 +359,7 @@ pub fn compact(
         p.sim.remove_horizontal_drift();
         let (counts, wall_balance) = contact_numbers(p).map_err(|error| RunError::Core {
             step: p.sim.steps,
-            error,
+            error: error.into(),
         })?;
         let phi = p.phi();
         let ke = ke_ratio(p);

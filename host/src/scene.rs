@@ -26,6 +26,11 @@ pub struct Physics {
     pub gravity: f64,
 }
 
+/// Allowed largest diameters, m: a nanometre to a kilometre. Beyond, the reduced units
+/// (`d_min`, `m_min`, `sqrt(m_min / k_n)`) leave the range of f64 or of the fixed point long
+/// before anything physical is modelled.
+pub const D_MAX_RANGE: (f64, f64) = (1e-9, 1e3);
+
 /// Target `δ_max / d_max` of the paper ("nearly rigid").
 pub const TARGET_OVERLAP_RATIO: f64 = 1e-3;
 /// Ratio of the largest to the mean contact force assumed when choosing `d_max`.
@@ -66,6 +71,17 @@ impl fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
+/// A number as a message shows it: as written when short, else in exponent form (an input of
+/// 1e300 is not printed with 300 digits).
+pub fn show(v: f64) -> String {
+    let plain = v.to_string();
+    if plain.len() <= 12 {
+        plain
+    } else {
+        format!("{v:e}")
+    }
+}
+
 impl Physics {
     /// Refuses non-finite or non-positive values (damping may be zero).
     pub fn validate(&self) -> Result<(), InputError> {
@@ -78,14 +94,33 @@ impl Physics {
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
                 return Err(InputError(format!(
-                    "{name} = {v} is not allowed: must be a finite number > 0"
+                    "{name} = {} is not allowed: must be a finite number > 0",
+                    show(v)
                 )));
             }
+        }
+        if !(D_MAX_RANGE.0..=D_MAX_RANGE.1).contains(&self.d_max) {
+            let source = if self.d_max == default_d_max(self.stiffness, self.stress) {
+                format!(
+                    " (the default 1e-3 k_n / (4 sigma) of --kn = {} and --sigma = {}: give --d-max, or change those)",
+                    show(self.stiffness),
+                    show(self.stress)
+                )
+            } else {
+                String::new()
+            };
+            return Err(InputError(format!(
+                "--d-max = {} m is not allowed: must be in [{:e}, {:e}] m{source}",
+                show(self.d_max),
+                D_MAX_RANGE.0,
+                D_MAX_RANGE.1
+            )));
         }
         for (name, v) in [("--cn", self.damping), ("--gravity", self.gravity)] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(InputError(format!(
-                    "{name} = {v} is not allowed: must be a finite number >= 0"
+                    "{name} = {} is not allowed: must be a finite number >= 0",
+                    show(v)
                 )));
             }
         }
@@ -114,7 +149,8 @@ pub fn class_diameters(alpha: f64) -> Vec<f64> {
 pub fn validate_alpha(alpha: f64) -> Result<(), InputError> {
     if !(alpha.is_finite() && (1.0..=64.0).contains(&alpha)) {
         return Err(InputError(format!(
-            "alpha = {alpha} is not allowed: must be a number in [1, 64]"
+            "alpha = {} is not allowed: must be a number in [1, 64]",
+            show(alpha)
         )));
     }
     Ok(())

@@ -164,7 +164,7 @@ mod tests {
             err,
             Error::Overflow {
                 quantity: "force sum",
-                particle: 1
+                body: polypack_core::Body::Particle(1)
             }
         );
         let mut acc = [[0, 0, 0], [1, 0, 0], [0; 3]];
@@ -173,7 +173,7 @@ mod tests {
             err,
             Error::Overflow {
                 quantity: "force sum",
-                particle: 1
+                body: polypack_core::Body::Particle(1)
             }
         );
     }

@@ -7,10 +7,11 @@
 //! between calls and refreshed every [`SORT_EVERY`] steps; every call that steps or counts
 //! puts them into it on entry and back on exit.
 
+use crate::step_error::StepError;
 use crate::storage_order::{permute, spatial_order, Direction, SORT_EVERY};
 use crate::thread_share::ThreadShare;
 use polypack_core::contacts::{count_contacts, Contact, ContactTotals};
-use polypack_core::error::{Buffer, Error};
+use polypack_core::error::{Body, Buffer, Error};
 use polypack_core::{
     ClassMap, ContactPartner, Length, ListState, Model, NeighborBuffers, NeighborList, PerParticle,
     Speed, State, StepReport, TopWall, Uniform, Workspace,
@@ -190,7 +191,7 @@ impl Simulation {
     }
 
     /// Runs up to `n` steps, stopping at the first error. Returns the last report.
-    pub fn run(&mut self, n: u64) -> Result<StepReport, Error> {
+    pub fn run(&mut self, n: u64) -> Result<StepReport, StepError> {
         if let Some(threads) = self.share.as_ref().map(|s| s.per_packing()) {
             if threads != self.threads() {
                 self.use_threads(threads);
@@ -218,7 +219,7 @@ impl Simulation {
     }
 
     /// Up to `n` steps in the current storage order.
-    fn run_stored(&mut self, n: u64) -> Result<StepReport, Error> {
+    fn run_stored(&mut self, n: u64) -> Result<StepReport, StepError> {
         if self.classes.is_empty() {
             self.run_with(&Uniform, n)
         } else {
@@ -235,8 +236,11 @@ impl Simulation {
     /// a checkpoint sorts at other steps), so the failing step is replayed in id order (the
     /// state is left as it was). Every thread count then reports the fault of the lowest
     /// particle id.
-    fn error_in_id_order(&mut self, e: Error) -> Error {
-        let by_id = self.error_by_id(e);
+    fn error_in_id_order(&mut self, e: StepError) -> StepError {
+        let by_id = match e {
+            StepError::Core(e) => StepError::Core(self.error_by_id(e)),
+            other => return other,
+        };
         let saved = (self.positions.clone(), self.velocities.clone(), self.wall);
         let steps = self.steps;
         self.order.clear();
@@ -302,40 +306,48 @@ impl Simulation {
         self.invalidate();
     }
 
-    /// The id of the particle at storage place `k` (`usize::MAX`, "none", stays).
+    /// The id of the particle at storage place `k`.
     fn id(&self, k: usize) -> usize {
         self.order.get(k).map_or(k, |&id| id as usize)
     }
 
     /// `e` with storage places replaced by particle ids.
     fn error_by_id(&self, e: Error) -> Error {
+        let body = |b: Body| match b {
+            Body::Particle(k) => Body::Particle(self.id(k)),
+            other => other,
+        };
         match e {
-            Error::Overflow { quantity, particle } => Error::Overflow {
+            Error::Overflow { quantity, body: b } => Error::Overflow {
                 quantity,
-                particle: self.id(particle),
+                body: body(b),
             },
             Error::BlowUp {
-                particle,
+                body: b,
                 speed_bits,
                 limit_bits,
             } => Error::BlowUp {
-                particle: self.id(particle),
+                body: body(b),
                 speed_bits,
                 limit_bits,
             },
-            Error::ExcessiveOverlap { i, j } => Error::ExcessiveOverlap {
+            Error::ExcessiveOverlap { i, with } => Error::ExcessiveOverlap {
                 i: self.id(i),
-                j: self.id(j),
+                with: body(with),
             },
-            Error::OutOfBox { particle, axis } => Error::OutOfBox {
-                particle: self.id(particle),
+            Error::OutOfBox { body: b, axis } => Error::OutOfBox {
+                body: body(b),
                 axis,
             },
             other => other,
         }
     }
 
-    fn run_with<C: ClassMap + Sync>(&mut self, classes: &C, n: u64) -> Result<StepReport, Error> {
+    fn run_with<C: ClassMap + Sync>(
+        &mut self,
+        classes: &C,
+        n: u64,
+    ) -> Result<StepReport, StepError> {
         let mut report = StepReport::default();
         let mut done = 0;
         while done < n {
@@ -386,7 +398,7 @@ impl Simulation {
                             self.steps += 1;
                         }
                         Err(e) => {
-                            r = Err(e);
+                            r = Err(StepError::Core(e));
                             break;
                         }
                     }
@@ -396,7 +408,7 @@ impl Simulation {
             };
             match result {
                 Ok(_) => {}
-                Err(e) if self.grow(&e) => continue,
+                Err(StepError::Core(e)) if self.grow(&e) => continue,
                 Err(e) => return Err(e),
             }
         }

@@ -2,6 +2,9 @@
 
 use crate::scene::{validate_alpha, InputError};
 
+/// Most values one list argument may give (a sweep of more packings is surely a typo).
+pub const MAX_VALUES: usize = 10_000;
+
 fn number(s: &str, what: &str) -> Result<f64, InputError> {
     s.trim()
         .parse::<f64>()
@@ -30,10 +33,14 @@ pub fn alphas(spec: &str) -> Result<Vec<f64>, InputError> {
             if !(step.is_finite() && step > 0.0 && hi >= lo) {
                 return Err(bad());
             }
-            let k = ((hi - lo) / step + 1e-9).floor() as usize;
-            if k > 10_000 {
-                return Err(bad());
+            let k = ((hi - lo) / step + 1e-9).floor();
+            if k >= MAX_VALUES as f64 {
+                return Err(InputError(format!(
+                    "--alpha = {spec:?} gives {} values: at most {MAX_VALUES} per sweep",
+                    crate::scene::show(k + 1.0)
+                )));
             }
+            let k = k as usize;
             (0..=k).map(|i| lo + i as f64 * step).collect::<Vec<f64>>()
         } else if step.is_some() {
             return Err(bad());
@@ -64,8 +71,14 @@ pub fn seeds(spec: &str) -> Result<Vec<u64>, InputError> {
     let int = |s: &str| s.trim().parse::<u64>().map_err(|_| bad());
     if let Some((lo, hi)) = spec.split_once("..") {
         let (lo, hi) = (int(lo)?, int(hi)?);
-        if hi < lo || hi - lo > 10_000 {
+        if hi < lo {
             return Err(bad());
+        }
+        if hi - lo >= MAX_VALUES as u64 {
+            return Err(InputError(format!(
+                "--seeds = {spec:?} gives {} seeds: at most {MAX_VALUES} per sweep",
+                (hi - lo).saturating_add(1)
+            )));
         }
         Ok((lo..=hi).collect())
     } else {

@@ -403,7 +403,11 @@ pub fn load_packing(dir: &Path) -> Result<(RunConfig, crate::packing::Packing), 
     let ckpt = dir.join("checkpoint.bin");
     let bad = |e: String| InputError(format!("{}: {e}", ckpt.display()));
     let bytes = fs::read(&ckpt).map_err(|e| bad(e.to_string()))?;
-    restore(&mut p, &bytes, cfg.identity()).map_err(|e| bad(e.to_string()))?;
+    restore(&mut p, &bytes, cfg.identity()).map_err(|e| {
+        bad(format!(
+            "{e}; rerun the packing there (the same command, with --restart) to write a checkpoint of its job"
+        ))
+    })?;
     Ok((cfg, p))
 }
 

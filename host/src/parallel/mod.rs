@@ -30,9 +30,9 @@ mod rebuild;
 use crate::shared_sums::SharedSums;
 use crate::shared_vectors::SharedVectors;
 use crate::spin_barrier::SpinBarrier;
+use crate::step_error::StepError;
 use crate::work_sharing::{equal_ranges, force_ranges, Footprints, Segments, BLOCKS_PER_WORKER};
 use phases::{apply_moves, finish_step, worker_step, Kicked};
-use polypack_core::error::Error;
 use polypack_core::{ClassMap, Length, Model, NeighborList, Speed, StepReport, TopWall, Vectors};
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -191,14 +191,14 @@ struct Work<'a> {
 
 impl Work<'_> {
     /// The buffer of kick block `b` (it lives in the scratch of the block's owner).
-    fn kicked(&self, b: usize) -> Result<std::sync::MutexGuard<'_, Kicked>, Error> {
+    fn kicked(&self, b: usize) -> Result<std::sync::MutexGuard<'_, Kicked>, StepError> {
         self.scratch[b / BLOCKS_PER_WORKER].kicked[b % BLOCKS_PER_WORKER]
             .lock()
             .map_err(|_| WORKER_PANICKED)
     }
 
     /// The list of search block `b` (in the scratch of the block's owner).
-    fn found(&self, b: usize) -> Result<std::sync::MutexGuard<'_, rebuild::Found>, Error> {
+    fn found(&self, b: usize) -> Result<std::sync::MutexGuard<'_, rebuild::Found>, StepError> {
         self.scratch[b / BLOCKS_PER_WORKER].found[b % BLOCKS_PER_WORKER]
             .lock()
             .map_err(|_| WORKER_PANICKED)
@@ -207,21 +207,12 @@ impl Work<'_> {
 
 /// Where a worker failed: force blocks come first in particle order, then kick blocks
 /// ([`KICK_KEYS`] on), so the smallest key is the error a single thread would have met first.
-type Failure = Mutex<Option<(usize, Error)>>;
+type Failure = Mutex<Option<(usize, StepError)>>;
 
 /// The failure key of kick block 0.
 const KICK_KEYS: usize = usize::MAX / 2;
 
-const WORKER_PANICKED: Error = Error::Overflow {
-    quantity: "worker thread",
-    particle: usize::MAX,
-};
-
-/// The worker threads could not be started.
-const NO_THREADS: Error = Error::Overflow {
-    quantity: "worker threads to start",
-    particle: usize::MAX,
-};
+const WORKER_PANICKED: StepError = StepError::WorkerPanicked;
 
 /// Cuts the force work of the current (valid) list into `blocks` blocks (as many as the kick
 /// blocks), unless it is cut already: the force blocks split the list's entries, which
@@ -239,7 +230,7 @@ fn split_work(sh: &mut Shared<'_, '_>, np: usize, blocks: usize) {
 }
 
 /// Records a worker's error in its own slot, keeping the smallest key.
-fn record(slot: &Failure, r: Result<(), (usize, Error)>) {
+fn record(slot: &Failure, r: Result<(), (usize, StepError)>) {
     if let Err((key, e)) = r {
         if let Ok(mut s) = slot.lock() {
             if s.as_ref().is_none_or(|(k, _)| key < *k) {
@@ -251,8 +242,8 @@ fn record(slot: &Failure, r: Result<(), (usize, Error)>) {
 
 /// The error with the smallest key over all workers, if any (so the error reported does not
 /// depend on which thread was faster).
-fn first_failure(slots: &[Failure]) -> Option<Error> {
-    let mut first: Option<(usize, Error)> = None;
+fn first_failure(slots: &[Failure]) -> Option<StepError> {
+    let mut first: Option<(usize, StepError)> = None;
     for slot in slots {
         let taken = match slot.lock() {
             Ok(mut s) => s.take(),
@@ -277,7 +268,7 @@ impl Engine {
         classes: &C,
         parts: &mut Parts<'_, '_>,
         n: u64,
-    ) -> (u64, Result<StepReport, Error>) {
+    ) -> (u64, Result<StepReport, StepError>) {
         let threads = self.threads();
         let np = parts.positions.len();
         let kick_blocks = threads * BLOCKS_PER_WORKER;
@@ -336,7 +327,7 @@ impl Engine {
                 .build()
             {
                 Ok(pool) => pool,
-                Err(_) => return (0, Err(NO_THREADS)),
+                Err(e) => return (0, Err(StepError::ThreadsNotStarted(e.to_string()))),
             },
         };
         // Each helper holds a pool thread until the call ends, so the pool has one thread
@@ -387,7 +378,7 @@ struct Crew<'a, 's, 'l> {
 impl Crew<'_, '_, '_> {
     /// Copies worker `t`'s own part of the state into the shared arrays (`into_shared`) or
     /// back.
-    fn copy_own(&self, t: usize, into_shared: bool) -> Result<(), Error> {
+    fn copy_own(&self, t: usize, into_shared: bool) -> Result<(), StepError> {
         let mut part = self.own[t].lock().map_err(|_| WORKER_PANICKED)?;
         let part = &mut *part;
         let sh = self.shared.read().map_err(|_| WORKER_PANICKED)?;
@@ -438,7 +429,7 @@ fn lead<C: ClassMap>(
     classes: &C,
     crew: &Crew<'_, '_, '_>,
     n: u64,
-) -> (u64, Result<StepReport, Error>) {
+) -> (u64, Result<StepReport, StepError>) {
     let (shared, work, barrier, failures) =
         (&crew.shared, &crew.work, &crew.barrier, &crew.failures);
     let np = work.kick_blocks.last().map_or(0, |r| r.end);
@@ -451,7 +442,7 @@ fn lead<C: ClassMap>(
         None => Ok(StepReport::default()),
     };
     while done < n && last.is_ok() {
-        let prepared = (|| -> Result<bool, Error> {
+        let prepared = (|| -> Result<bool, StepError> {
             let mut sh = shared.write().map_err(|_| WORKER_PANICKED)?;
             let sh = &mut *sh;
             apply_moves(sh, work.scratch);

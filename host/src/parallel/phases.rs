@@ -2,8 +2,9 @@
 //! worker 0's check of the step between the kick and the drift phase.
 
 use super::{record, Crew, Scratch, Shared, Work, KICK_KEYS, WORKER_PANICKED};
+use crate::step_error::StepError;
 use crate::work_sharing::mask_bit;
-use polypack_core::error::Error;
+use polypack_core::error::{Body, Error};
 use polypack_core::{
     accumulate_forces, drift_particles, drift_wall, kick_velocities, kick_wall, ClassMap, Model,
     StepReport,
@@ -17,8 +18,8 @@ pub(super) struct Kicked {
     pub(super) damp: Vec<i64>,
 }
 
-fn sum_overflow(quantity: &'static str, particle: usize) -> Error {
-    Error::Overflow { quantity, particle }
+fn sum_overflow(quantity: &'static str, body: Body) -> StepError {
+    StepError::Core(Error::Overflow { quantity, body })
 }
 
 /// Phase 1 for worker `t`: adds the forces of the blocks it takes into its own sums (which
@@ -29,7 +30,7 @@ pub(super) fn force_phase<C: ClassMap>(
     sh: &Shared<'_, '_>,
     work: &Work<'_>,
     t: usize,
-) -> Result<(), (usize, Error)> {
+) -> Result<(), (usize, StepError)> {
     let touched = &work.scratch[t].touched;
     for w in touched {
         w.store(0, Ordering::Relaxed);
@@ -53,7 +54,7 @@ pub(super) fn force_phase<C: ClassMap>(
         },
         &mut work.scratch[t].sums.adder(),
     )
-    .map_err(|e| (taken, e))?;
+    .map_err(|e| (taken, StepError::Core(e)))?;
     *work.scratch[t]
         .wall
         .lock()
@@ -69,11 +70,12 @@ pub(super) fn kick_phase<C: ClassMap>(
     sh: &Shared<'_, '_>,
     work: &Work<'_>,
     t: usize,
-) -> Result<(), (usize, Error)> {
+) -> Result<(), (usize, StepError)> {
     for b in work.kick.taken_by(t) {
-        let fail = |e| (KICK_KEYS + b, e);
+        let fail = |e: Error| (KICK_KEYS + b, StepError::Core(e));
+        let panicked = |e: StepError| (KICK_KEYS + b, e);
         let range = work.kick_blocks[b].clone();
-        let mut k = work.kicked(b).map_err(fail)?;
+        let mut k = work.kicked(b).map_err(panicked)?;
         let k = &mut *k;
         k.new_v.resize(range.len(), [0; 3]);
         k.damp
@@ -116,7 +118,7 @@ pub(super) fn drift_phase(
     sh: &Shared<'_, '_>,
     work: &Work<'_>,
     t: usize,
-) -> Result<(), Error> {
+) -> Result<(), StepError> {
     let mut moved = false;
     for b in work.drift.taken_by(t) {
         let range = work.kick_blocks[b].clone();
@@ -148,16 +150,16 @@ pub(super) fn finish_step(
     model: &Model,
     sh: &mut Shared<'_, '_>,
     scratch: &[Scratch],
-) -> Result<StepReport, Error> {
+) -> Result<StepReport, StepError> {
     let (mut wall_f, mut wall_b) = (0i64, 0i64);
     for sc in scratch {
         let (f, b) = *sc.wall.lock().map_err(|_| WORKER_PANICKED)?;
         wall_f = wall_f
             .checked_add(f)
-            .ok_or(sum_overflow("wall force", usize::MAX))?;
+            .ok_or(sum_overflow("wall force", Body::TopWall))?;
         wall_b = wall_b
             .checked_add(b)
-            .ok_or(sum_overflow("wall damping", usize::MAX))?;
+            .ok_or(sum_overflow("wall damping", Body::TopWall))?;
     }
     let vw = kick_wall(model, sh.wall, wall_f, wall_b)?;
     drift_wall(model, sh.wall, vw);

@@ -5,7 +5,7 @@
 //! has the same entries as one built whole ([`NeighborList::search`]), so no bit changes.
 
 use super::{Shared, Work, WORKER_PANICKED};
-use polypack_core::error::Error;
+use crate::step_error::StepError;
 use polypack_core::{ClassMap, Model, NeighborList};
 
 /// The list of one search block: where each particle's entries start, and the entries.
@@ -31,7 +31,7 @@ pub(super) fn search_phase<C: ClassMap>(
     sh: &Shared<'_, '_>,
     work: &Work<'_>,
     t: usize,
-) -> Result<(), Error> {
+) -> Result<(), StepError> {
     let list: &NeighborList<'_> = sh.neighbors;
     for b in work.search.taken_by(t) {
         let range = work.kick_blocks[b].clone();
@@ -66,16 +66,18 @@ pub(super) fn search_phase<C: ClassMap>(
 
 /// Worker 0, after every worker's search phase: puts the blocks' lists into the neighbour
 /// list, in particle order.
-pub(super) fn install(sh: &mut Shared<'_, '_>, work: &Work<'_>) -> Result<(), Error> {
+pub(super) fn install(sh: &mut Shared<'_, '_>, work: &Work<'_>) -> Result<(), StepError> {
     let found = (0..work.kick_blocks.len())
         .map(|b| work.found(b))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|_| WORKER_PANICKED)?;
-    sh.neighbors.install(
-        sh.positions,
-        found
-            .iter()
-            .zip(&work.kick_blocks)
-            .map(|(f, r)| (r.clone(), &f.starts[..], &f.entries[..])),
-    )
+    sh.neighbors
+        .install(
+            sh.positions,
+            found
+                .iter()
+                .zip(&work.kick_blocks)
+                .map(|(f, r)| (r.clone(), &f.starts[..], &f.entries[..])),
+        )
+        .map_err(StepError::Core)
 }
