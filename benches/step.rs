@@ -9,11 +9,11 @@
 //! 972,000: the cost per particle-step should not grow with N).
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use polypack_host::checkpoint::{encode, restore};
 use polypack_host::config::RunConfig;
-use polypack_host::packing::{setup, tile, Numerics, Packing};
+use polypack_host::io::checkpoint::{encode, restore};
 use polypack_host::protocol::{compact, StopCriterion, Watch};
-use polypack_host::scene::Physics;
+use polypack_host::setup::packing::{setup, tile, Numerics, Packing};
+use polypack_host::setup::physics::Physics;
 use std::path::PathBuf;
 
 const BASE: usize = 3000;
@@ -141,7 +141,7 @@ fn scaling(c: &mut Criterion, dense: &Packing) {
             p.sim.bytes_per_particle()
         );
         // At least 5 steps: every call moves the particles into the stepping order and back
-        // (see `polypack_host::storage_order`), which one step alone would overweight.
+        // (see `polypack_host::engine::storage_order`), which one step alone would overweight.
         let steps = (STEPS * 27_000 / n).max(5);
         g.throughput(Throughput::Elements(n * steps));
         g.bench_function(format!("{n}"), |b| {

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Time to a finished packing under the host's default protocol (issue 9's target: N = 2000,
+# Time to a finished packing under the host's default protocol (the target: N = 2000,
 # α = 1 in at most 10 s): one `host run` per seed, from placement to the stop criterion,
 # with its steps, wall time and rate, and the median against the target.
 #

@@ -1,21 +1,8 @@
-//! Integration tests of polypack: physics against analytic solutions, neighbour search against
-//! brute force, and the host's protocol end to end. One test binary, a module per area.
+//! Integration tests of polypack, one test binary, grouped by layer: `physics` (the core's
+//! stepping against analytic solutions and brute force), `host` (the host end to end) and
+//! `faults` (bad input and bad states).
 
-mod analysis;
-mod cli;
-mod collision;
-mod drag;
-mod energy;
 mod faults;
-mod figures;
-mod fuzz_regressions;
-mod golden;
-mod gravity;
-mod lammps;
-mod neighbors;
-mod rng;
-mod stability;
-mod storage_order;
+mod host;
+mod physics;
 mod support;
-mod threads;
-mod walls;

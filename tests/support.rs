@@ -1,10 +1,10 @@
 //! Small scenes built by hand.
 
 use polypack_core::{Force, Length, Model, Ratio, Speed, TopWall};
-use polypack_host::packing::{setup, Numerics, Packing, SpecValues};
+use polypack_host::engine::simulation::Simulation;
 use polypack_host::protocol::{compact, StopCriterion, Watch};
-use polypack_host::scene::Physics;
-use polypack_host::sim::Simulation;
+use polypack_host::setup::packing::{setup, Numerics, Packing, SpecValues};
+use polypack_host::setup::physics::Physics;
 
 /// A scene of equal classes `radii`/`masses` in a cubic-ish box, walls at 0 and `height`.
 pub struct Scene {

@@ -4,7 +4,7 @@
 //! 20-step call, alternating, from the evolving state; with medians `t1` and `t20`, a call's
 //! own cost is `(20 t1 - t20) / 19` (a step is `(t20 - t1) / 19`).
 
-use polypack_host::packing::tile;
+use polypack_host::setup::packing::tile;
 use polypack_host::sweep::load_packing;
 use std::time::Instant;
 

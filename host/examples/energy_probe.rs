@@ -7,7 +7,7 @@
 //! dashpot removed, the sum is conserved by a correct conservative integrator up to an
 //! O(dt²) wobble, so a drift names a non-conservative numerical source.
 
-use polypack_host::protocol::ke_ratio;
+use polypack_host::protocol::compaction::ke_ratio;
 use polypack_host::sweep::load_packing;
 
 fn main() -> Result<(), String> {

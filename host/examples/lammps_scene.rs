@@ -4,7 +4,7 @@
 //! Prints `key value` lines: atoms, dt (s), kn (N/m), gamma_n (1/s, the default damping of two
 //! smallest spheres: critical, as the default cap gives), skin (m), top wall z (m).
 
-use polypack_host::packing::tile;
+use polypack_host::setup::packing::tile;
 use polypack_host::sweep::load_packing;
 
 fn main() -> Result<(), String> {
@@ -15,7 +15,7 @@ fn main() -> Result<(), String> {
     let k: usize = k.parse().map_err(|e| format!("{k}: {e}"))?;
     let (cfg, p) = load_packing(std::path::Path::new(dir)).map_err(|e| e.to_string())?;
     let t = tile(&p, k).map_err(|e| e.to_string())?;
-    std::fs::write(out, polypack_host::lammps::data_file(&t)).map_err(|e| e.to_string())?;
+    std::fs::write(out, polypack_host::io::lammps::data_file(&t)).map_err(|e| e.to_string())?;
     let r = &t.reduced;
     // Critical damping of two smallest spheres: c = 2 sqrt(k m/2), gamma_n = c / (m/2).
     let m_eff = r.m_min / 2.0;

@@ -6,9 +6,9 @@
 //! P_c shift (the `--pc-tol` measure) over all particles and over the backbone.
 
 use polypack_core::Error;
-use polypack_host::analysis::{remove_rattlers, Link};
-use polypack_host::packing::Packing;
-use polypack_host::protocol::{changes, distribution_shift};
+use polypack_host::analysis::structure::{remove_rattlers, Link};
+use polypack_host::protocol::compaction::{changes, distribution_shift};
+use polypack_host::setup::packing::Packing;
 use polypack_host::sweep::load_packing;
 
 /// Overlap thresholds, as fractions of the mean overlap, for the weak-contact columns.

@@ -3,7 +3,7 @@
 //! (packing directory, tiling factor per side, steps, threads). Prints the particle-steps per
 //! second and the final state hash, so an optimisation can be checked for bit-identity.
 
-use polypack_host::packing::tile;
+use polypack_host::setup::packing::tile;
 use polypack_host::sweep::load_packing;
 use std::time::Instant;
 

@@ -5,8 +5,8 @@
 //! force on the top wall over the applied load, the wall's speed, Φ, KE / (σ V), Z_mech and
 //! the floating fraction.
 
-use polypack_host::analysis::{mean_stable_contacts, remove_rattlers, Link};
-use polypack_host::protocol::ke_ratio;
+use polypack_host::analysis::structure::{mean_stable_contacts, remove_rattlers, Link};
+use polypack_host::protocol::compaction::ke_ratio;
 use polypack_host::sweep::load_packing;
 
 fn main() -> Result<(), String> {

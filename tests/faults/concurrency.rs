@@ -2,8 +2,8 @@
 //! process or another, is refused naming the holder, and leaves every file as it was.
 
 use super::{finished_copy, fixture_hash, refused, result_hash, run_tiny, scratch, TINY};
-use crate::cli::CHILD_ARGS;
-use polypack_host::out_lock::{OutLock, OWNER_FILE};
+use crate::host::cli::spawn_host;
+use polypack_host::io::out_lock::{OutLock, OWNER_FILE};
 use std::fs;
 
 #[test]
@@ -65,13 +65,7 @@ fn a_running_process_holds_its_directory_until_it_ends() {
         "--out",
         &o,
     ];
-    let mut child = std::process::Command::new(std::env::current_exe().expect("test binary"))
-        .args(["--exact", "cli::child_host_process", "--nocapture"])
-        .env(CHILD_ARGS, args.join("\t"))
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .expect("spawn");
+    let mut child = spawn_host(&args);
     let start = std::time::Instant::now();
     while !dir.join(OWNER_FILE).exists() {
         assert!(

@@ -172,13 +172,7 @@ fn an_imported_packing_is_not_recomputed_from_a_random_gas() {
     let dir = finished_copy("dir-init");
     let data = dir.join("start.data");
     let d = data.to_str().expect("utf-8");
-    let r = host(&[
-        "export-lammps",
-        dir.join("alpha-2").to_str().expect("utf-8"),
-        "--out",
-        d,
-    ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
+    super::export(&dir, &data);
     let out = scratch("dir-init-out");
     let o = out.to_str().expect("utf-8");
     let mut a = vec!["run", "--alpha", "2", "--out", o, "--init", d];

@@ -5,7 +5,7 @@ use super::{finished_copy, refused};
 
 /// `(arguments, message)`: each is run with `--out` the finished packing's directory.
 const CASES: &[(&[&str], &str)] = &[
-    // The issue's own case: the refused time step must not delete the finished packing.
+    // A refused time step must not delete the finished packing it was pointed at.
     (&["run", "--alpha", "2", "--particles", "30", "--force", "--dt-factor", "0.5"], "--dt-factor = 0.5 is not allowed here: the time step exceeds this scene's stability bound"),
     (&["run", "--alpha", "2", "--particles", "30", "--force", "--dt-factor", "0.5"], "the largest stable --dt-factor is 0.1837"),
     (&["run", "--alpha", "0.5"], "alpha = 0.5 is not allowed"),

@@ -1,7 +1,7 @@
 //! Bad LAMMPS data files given to `--init`: every column is used or checked; what cannot be
 //! represented is refused with the line and exit code 2, and nothing on disk changes.
 
-use super::{finished_copy, host, refused, scratch};
+use super::{finished_copy, refused, scratch};
 use std::fs;
 
 /// Replaces field `k` of the line of atom 1 in `text`.
@@ -26,13 +26,7 @@ fn bad_lammps_files_are_refused_naming_the_line() {
     let dir = finished_copy("lammps-files");
     let data = scratch("lammps-files-input").with_extension("data");
     let d = data.to_str().expect("utf-8");
-    let r = host(&[
-        "export-lammps",
-        dir.join("alpha-2").to_str().expect("utf-8"),
-        "--out",
-        d,
-    ]);
-    assert_eq!(r.code, 0, "{}", r.stderr);
+    super::export(&dir, &data);
     let good = fs::read_to_string(&data).expect("exported");
     let first_velocity = good
         .lines()

@@ -76,6 +76,14 @@ fn copy_tree(from: &Path, to: &Path) {
     }
 }
 
+/// Exports the fixture copy `dir`'s packing as a LAMMPS data file at `data`.
+pub fn export(dir: &Path, data: &Path) {
+    let packing = dir.join("alpha-2");
+    let args = ["export-lammps", packing.to_str().expect("utf-8"), "--out"];
+    let r = host(&[&args[..], &[data.to_str().expect("utf-8")]].concat());
+    assert_eq!(r.code, 0, "{}", r.stderr);
+}
+
 /// The state hash the fixture ended in.
 pub fn fixture_hash() -> String {
     result_hash(fixture())

@@ -2,7 +2,7 @@
 //! the same command then continues it to the bits of an uninterrupted run.
 
 use super::{host, scratch};
-use crate::cli::CHILD_ARGS;
+use crate::host::cli::spawn_host;
 use std::fs;
 use std::path::Path;
 
@@ -45,13 +45,7 @@ fn an_interrupted_run_checkpoints_and_resumes_to_the_same_bits() {
     for signal in ["INT", "TERM"] {
         let cut = scratch(&format!("signal-{signal}"));
         let a = args(&cut);
-        let mut child = std::process::Command::new(std::env::current_exe().expect("test binary"))
-            .args(["--exact", "cli::child_host_process", "--nocapture"])
-            .env(CHILD_ARGS, a.join("\t"))
-            .stdout(std::process::Stdio::null())
-            .stderr(std::process::Stdio::null())
-            .spawn()
-            .expect("spawn");
+        let mut child = spawn_host(&a);
         // Once the run has its record, it is stepping: interrupt it.
         let start = std::time::Instant::now();
         while !cut.join("alpha-1/config.toml").exists() {

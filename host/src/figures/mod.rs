@@ -3,17 +3,17 @@
 
 pub mod charts;
 pub mod pictures;
-pub mod table;
 
-use crate::seed_stats::mean_sd;
+use crate::analysis::seed_stats::mean_sd;
+use crate::analysis::summary::SummaryRow;
+use crate::io::csv_table::{Table, TableError};
 use charts::{line_chart, Axes, Series};
 use pictures::{Bond, Sphere};
 use plotters::chart::SeriesLabelPosition;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-pub use table::{FigureError, Table};
 
-/// The paper's Φ at α = 1 and α = 5 (DESIGN §1), drawn as a dashed reference in Fig. 3.
+/// The paper's Φ at α = 1 and α = 5 (its Fig. 3), drawn as a dashed reference in Fig. 3.
 const PAPER_PHI: [(f64, f64); 2] = [(1.0, 0.643), (5.0, 0.71)];
 
 /// Connectivities plotted in Figs. 5 and 7.
@@ -28,8 +28,8 @@ fn alpha_of(k: i64) -> f64 {
     k as f64 / 1000.0
 }
 
-fn io_error(path: &Path, e: std::io::Error) -> FigureError {
-    FigureError {
+fn io_error(path: &Path, e: std::io::Error) -> TableError {
+    TableError {
         file: path.to_path_buf(),
         line: 0,
         message: format!("cannot write: {e}"),
@@ -40,41 +40,44 @@ fn save(
     path: &Path,
     svg: Result<String, String>,
     written: &mut Vec<PathBuf>,
-) -> Result<(), FigureError> {
-    let svg = svg.map_err(|message| FigureError {
+) -> Result<(), TableError> {
+    let svg = svg.map_err(|message| TableError {
         file: path.to_path_buf(),
         line: 0,
         message: format!("cannot draw: {message}"),
     })?;
-    crate::atomic::write(path, svg.as_bytes()).map_err(|e| io_error(path, e))?;
+    crate::io::atomic::write(path, svg.as_bytes()).map_err(|e| io_error(path, e))?;
     written.push(path.to_path_buf());
     Ok(())
 }
 
-/// Per α (in order), the values of `column` over all seeds.
-fn by_alpha(t: &Table, column: &str) -> Result<BTreeMap<i64, Vec<f64>>, FigureError> {
-    let alphas = t.numbers("alpha")?;
-    let values = t.numbers(column)?;
+/// The values of one summary quantity, grouped by α.
+fn rows_by_alpha(
+    rows: &[SummaryRow],
+    value: impl Fn(&SummaryRow) -> f64,
+) -> BTreeMap<i64, Vec<f64>> {
     let mut m: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
-    for (a, v) in alphas.iter().zip(values) {
-        m.entry(key(*a)).or_default().push(v);
+    for r in rows {
+        m.entry(key(r.alpha)).or_default().push(value(r));
     }
-    Ok(m)
+    m
 }
 
 /// Seeds per α in `summary`: a fraction summed over seeds is divided by it.
-fn seeds_per_alpha(summary: &Table) -> Result<BTreeMap<i64, f64>, FigureError> {
-    Ok(by_alpha(summary, "phi")?
+fn seeds_per_alpha(summary: &[SummaryRow]) -> BTreeMap<i64, f64> {
+    rows_by_alpha(summary, |r| r.phi)
         .into_iter()
         .map(|(k, v)| (k, v.len() as f64))
-        .collect())
+        .collect()
 }
 
 /// Fig. 3: Φ(α) of the whole cell and of the bulk window, mean ± sd over seeds.
-fn fig3(summary: &Table) -> Result<String, String> {
+fn fig3(summary: &[SummaryRow]) -> Result<String, String> {
     let mut series = Vec::new();
-    for (name, col) in [("whole cell", "phi"), ("bulk window", "phi_bulk")] {
-        let m = by_alpha(summary, col).map_err(|e| e.to_string())?;
+    let whole: fn(&SummaryRow) -> f64 = |r| r.phi;
+    let bulk: fn(&SummaryRow) -> f64 = |r| r.phi_bulk;
+    for (name, value) in [("whole cell", whole), ("bulk window", bulk)] {
+        let m = rows_by_alpha(summary, value);
         let stats: Vec<(f64, (f64, f64))> =
             m.iter().map(|(k, v)| (alpha_of(*k), mean_sd(v))).collect();
         let several = m.values().any(|v| v.len() > 1);
@@ -106,7 +109,7 @@ fn fig3(summary: &Table) -> Result<String, String> {
 }
 
 /// Fig. 4: P_c(c), c = 0..12, one series per α (averaged over seeds).
-fn fig4(conn: &Table, seeds: &BTreeMap<i64, f64>) -> Result<String, FigureError> {
+fn fig4(conn: &Table, seeds: &BTreeMap<i64, f64>) -> Result<String, TableError> {
     let alphas = conn.numbers("alpha")?;
     let cs = conn.numbers("c")?;
     let fr = conn.numbers("fraction")?;
@@ -136,7 +139,7 @@ fn fig4(conn: &Table, seeds: &BTreeMap<i64, f64>) -> Result<String, FigureError>
         },
         &series,
     )
-    .map_err(|message| FigureError {
+    .map_err(|message| TableError {
         file: PathBuf::from("fig4"),
         line: 0,
         message,
@@ -148,14 +151,14 @@ fn fig5(
     by_size: &Table,
     alpha: f64,
     seeds: &BTreeMap<i64, f64>,
-) -> Result<Result<String, String>, FigureError> {
+) -> Result<Result<String, String>, TableError> {
     let alphas = by_size.numbers("alpha")?;
     let d = by_size.numbers("d_r")?;
     let cs = by_size.numbers("c")?;
     let fr = by_size.numbers("fraction")?;
     let want = key(alpha);
     if !alphas.iter().any(|a| key(*a) == want) {
-        return Err(FigureError {
+        return Err(TableError {
             file: PathBuf::from("connectivity_by_size.csv"),
             line: 0,
             message: format!("no rows for alpha = {alpha}"),
@@ -194,10 +197,10 @@ fn fig5(
 }
 
 /// Fig. 7: P_c(4), P_c(5), P_c(6) against α.
-fn fig7(summary: &Table) -> Result<String, String> {
+fn fig7(summary: &[SummaryRow]) -> Result<String, String> {
     let mut series = Vec::new();
     for c in KEY_CONTACTS {
-        let m = by_alpha(summary, &format!("p_c{c}")).map_err(|e| e.to_string())?;
+        let m = rows_by_alpha(summary, |r| r.pc(c as usize).unwrap_or(f64::NAN));
         series.push(Series::new(
             format!("P_c({c})"),
             m.iter()
@@ -218,7 +221,7 @@ fn fig7(summary: &Table) -> Result<String, String> {
 }
 
 /// Spheres of a packing's `particles.csv` and particle contacts of its `contacts.csv`.
-fn packing_data(dir: &Path) -> Result<(Vec<Sphere>, Vec<Bond>), FigureError> {
+fn packing_data(dir: &Path) -> Result<(Vec<Sphere>, Vec<Bond>), TableError> {
     let p = Table::read(&dir.join("particles.csv"))?;
     let (x, y, z, d) = (
         p.numbers("x")?,
@@ -261,22 +264,22 @@ fn packing_data(dir: &Path) -> Result<(Vec<Sphere>, Vec<Bond>), FigureError> {
 /// `contacts.csv` for the force chains). `pdc_alpha` picks Fig. 5's α (default: the largest).
 /// The directory of a `host convergence` run (it holds `convergence.csv`) gets its two
 /// error-against-run-time charts instead.
-pub fn draw_all(dir: &Path, pdc_alpha: Option<f64>) -> Result<Vec<PathBuf>, FigureError> {
+pub fn draw_all(dir: &Path, pdc_alpha: Option<f64>) -> Result<Vec<PathBuf>, TableError> {
     if dir.join("convergence.csv").exists() {
         return convergence_charts(dir);
     }
-    let summary = Table::read(&dir.join("summary.csv"))?;
+    let summary = SummaryRow::read(&dir.join("summary.csv"))?;
     let conn = Table::read(&dir.join("connectivity.csv"))?;
     let by_size = Table::read(&dir.join("connectivity_by_size.csv"))?;
     let out = dir.join("figures");
-    let seeds = seeds_per_alpha(&summary)?;
+    let seeds = seeds_per_alpha(&summary);
     // Every figure is drawn before any is written: bad input leaves the old figures alone.
     let mut drawn: Vec<(PathBuf, Result<String, String>)> = Vec::new();
     drawn.push((out.join("fig3_phi.svg"), fig3(&summary)));
     drawn.push((out.join("fig4_connectivity.svg"), Ok(fig4(&conn, &seeds)?)));
     let largest = seeds.keys().next_back().map_or(1.0, |k| alpha_of(*k));
     let a5 = pdc_alpha.unwrap_or(largest);
-    let svg = fig5(&by_size, a5, &seeds).map_err(|e| FigureError {
+    let svg = fig5(&by_size, a5, &seeds).map_err(|e| TableError {
         file: dir.join("connectivity_by_size.csv"),
         ..e
     })?;
@@ -317,7 +320,7 @@ pub fn draw_all(dir: &Path, pdc_alpha: Option<f64>) -> Result<Vec<PathBuf>, Figu
     }
     let mut svgs = Vec::new();
     for (path, svg) in drawn {
-        let svg = svg.map_err(|message| FigureError {
+        let svg = svg.map_err(|message| TableError {
             file: path.clone(),
             line: 0,
             message: format!("cannot draw: {message}"),
@@ -338,7 +341,7 @@ const ERROR_FLOOR: f64 = 1e-5;
 /// The error-against-run-time charts of `host convergence`: |ΔΦ| and |ΔZ_mech| of each rung
 /// against its wall time, with the tolerances that pick the default. Written next to
 /// `convergence.csv` as `convergence_phi.svg` and `convergence_zmech.svg`.
-pub fn convergence_charts(dir: &Path) -> Result<Vec<PathBuf>, FigureError> {
+pub fn convergence_charts(dir: &Path) -> Result<Vec<PathBuf>, TableError> {
     let t = Table::read(&dir.join("convergence.csv"))?;
     let time = t.numbers("wall_time_s")?;
     let settings = t.strings("setting")?;
@@ -352,13 +355,13 @@ pub fn convergence_charts(dir: &Path) -> Result<Vec<PathBuf>, FigureError> {
     for (col, tol, file, what) in [
         (
             "d_phi",
-            crate::convergence::PHI_TOLERANCE,
+            crate::analysis::convergence::PHI_TOLERANCE,
             "convergence_phi.svg",
             "|Φ − Φ_ref|",
         ),
         (
             "d_z_mech",
-            crate::convergence::Z_TOLERANCE,
+            crate::analysis::convergence::Z_TOLERANCE,
             "convergence_zmech.svg",
             "|Z_mech − Z_mech,ref|",
         ),

@@ -1,0 +1,10 @@
+//! What a finished packing is: its structure (Φ, Z, rattlers, P(c)), the files that record
+//! it, the statistics over seeds, the comparison with the paper, and when a numerical setting
+//! counts as converged.
+
+pub(crate) mod comparison;
+pub(crate) mod convergence;
+pub mod outputs;
+pub(crate) mod seed_stats;
+pub mod structure;
+pub mod summary;

@@ -1,0 +1,249 @@
+//! The resolved configuration of one packing: every input that determines its bits, written
+//! as TOML next to the results so the packing can be rerun exactly and a resume can check it
+//! is continuing the same job.
+
+use crate::io::checkpoint::JobId;
+use crate::protocol::StopCriterion;
+use crate::setup::packing::Numerics;
+use crate::setup::physics::Physics;
+
+/// Inputs of one packing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunConfig {
+    /// Size ratio.
+    pub alpha: f64,
+    /// Particles.
+    pub particles: usize,
+    /// Placement seed.
+    pub seed: u64,
+    /// Physical parameters.
+    pub physics: Physics,
+    /// Numerical settings.
+    pub numerics: Numerics,
+    /// Stop criterion.
+    pub stop: StopCriterion,
+    /// LAMMPS data file of the initial state (`--init`), instead of the random gas.
+    pub init: Option<std::path::PathBuf>,
+    /// FNV-1a of that file's bytes, 52 bits (0 = no file): the configuration records which
+    /// state it started from, so a rerun can check it is given the same one.
+    pub init_fnv: u64,
+}
+
+impl Default for RunConfig {
+    /// The defaults of `host run`: α = 1, 25,000 particles, seed 1, Table 2, default numerics.
+    fn default() -> Self {
+        RunConfig {
+            alpha: 1.0,
+            particles: 25_000,
+            seed: 1,
+            physics: Physics::default(),
+            numerics: Numerics::default(),
+            stop: StopCriterion::default(),
+            init: None,
+            init_fnv: 0,
+        }
+    }
+}
+
+impl RunConfig {
+    /// Whether `other` compacts exactly as this configuration does: the same but for the
+    /// settle phase. A checkpoint taken during the compaction of one is one of the other.
+    pub fn same_compaction(&self, other: &RunConfig) -> bool {
+        self.identity().compaction == other.identity().compaction
+    }
+
+    /// The packing this configuration starts from: placed, not yet stepped (an `--init`
+    /// file's state is loaded by the caller, which holds the file).
+    pub fn setup(&self) -> Result<crate::setup::packing::Packing, crate::error::InputError> {
+        crate::setup::packing::setup(
+            &self.physics,
+            self.alpha,
+            self.particles,
+            self.seed,
+            &self.numerics,
+        )
+    }
+
+    /// The packing this configuration starts from, with an `--init` file's state loaded
+    /// (the file must still be the one the configuration records).
+    pub fn prepare(&self) -> Result<crate::setup::packing::Packing, crate::error::InputError> {
+        let mut p = self.setup()?;
+        if let Some(path) = &self.init {
+            let bad =
+                |e: String| crate::error::InputError(format!("--init {}: {e}", path.display()));
+            let bytes = std::fs::read(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+            let fnv = init_fnv(&bytes);
+            if self.init_fnv != 0 && fnv != self.init_fnv {
+                return Err(bad(format!(
+                    "not the state this configuration started from (init_fnv {} recorded, {fnv} now)",
+                    self.init_fnv
+                )));
+            }
+            let data = crate::io::lammps::parse_data(&String::from_utf8_lossy(&bytes), path)?;
+            crate::io::lammps::load_state(&mut p, &data, path)?;
+        }
+        Ok(p)
+    }
+
+    /// TOML text (the `toml` crate's; floats read back to the same bits).
+    pub fn to_toml(&self) -> String {
+        format!(
+            "# polypack resolved configuration: every input that determines this packing, bit for bit\n{}",
+            crate::config::file::write(self)
+        )
+    }
+
+    /// The job this configuration describes: hashes of every input that can change its
+    /// trajectory. `--max-steps` only decides when to give up, so it is left out: raising it
+    /// continues the same job.
+    pub fn identity(&self) -> JobId {
+        let mut h = Fields::default();
+        h.add("alpha", self.alpha.to_bits());
+        h.add("particles", self.particles as u64);
+        h.add("seed", self.seed);
+        h.add("init_fnv", self.init_fnv);
+        let p = &self.physics;
+        for (k, v) in [
+            ("kn", p.stiffness),
+            ("cn", p.damping),
+            ("density", p.density),
+            ("sigma", p.stress),
+            ("d_max", p.d_max),
+            ("gravity", p.gravity),
+        ] {
+            h.add(k, v.to_bits());
+        }
+        let n = &self.numerics;
+        for (k, v) in [
+            ("dt_factor", n.dt_factor),
+            ("skin", n.skin),
+            ("wall_mass_ratio", n.wall_mass_ratio),
+            ("gas_fraction", n.gas_fraction),
+            ("damping_ratio_cap", n.damping_ratio_cap),
+            ("drag", n.drag),
+            ("wall_speed_cap", n.wall_speed_cap),
+        ] {
+            h.add(k, v.to_bits());
+        }
+        let s = &self.stop;
+        h.add("check_every", s.check_every);
+        h.add("window", u64::from(s.window));
+        for (k, v) in [
+            ("ke_tol", s.ke_tol),
+            ("phi_tol", s.phi_tol),
+            ("net_tol", s.net_tol),
+            ("pc_tol", s.pc_tol),
+        ] {
+            h.add(k, v.to_bits());
+        }
+        let compaction = h.finish();
+        h.add("settle_drag", s.settle_drag.to_bits());
+        h.add("wall_tol", s.wall_tol.to_bits());
+        JobId {
+            job: h.finish(),
+            compaction,
+        }
+    }
+
+    /// Whether `other` is the same job (equal but for settings that only decide when to stop).
+    pub fn same_job(&self, other: &RunConfig) -> bool {
+        self.identity().job == other.identity().job
+    }
+}
+
+/// FNV-1a 64 over named 64-bit fields, in a fixed order (independent of how a file formats
+/// the values).
+#[derive(Debug, Clone)]
+struct Fields(u64);
+
+impl Default for Fields {
+    fn default() -> Self {
+        Fields(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fields {
+    fn add(&mut self, name: &str, value: u64) {
+        for &b in name
+            .as_bytes()
+            .iter()
+            .chain(&[0])
+            .chain(&value.to_le_bytes())
+        {
+            self.0 ^= u64::from(b);
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+/// FNV-1a 64 of `bytes`, kept to 52 bits so a configuration file's number holds it exactly.
+pub fn init_fnv(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    (h & ((1 << 52) - 1)).max(1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Raising `max_steps` keeps the job; every input that changes the trajectory changes
+    /// it; the settle settings change the job but not the compaction.
+    #[test]
+    fn the_job_hash_leaves_out_only_the_step_limit() {
+        let base = RunConfig::default();
+        let id = base.identity();
+        let mut c = base.clone();
+        c.stop.max_steps += 1;
+        assert_eq!(c.identity(), id);
+        type Change = (&'static str, fn(&mut RunConfig));
+        let changes: Vec<Change> = vec![
+            ("alpha", |c| c.alpha = 2.0),
+            ("particles", |c| c.particles += 1),
+            ("seed", |c| c.seed += 1),
+            ("init_fnv", |c| c.init_fnv = 5),
+            ("kn", |c| c.physics.stiffness *= 2.0),
+            ("cn", |c| c.physics.damping *= 2.0),
+            ("density", |c| c.physics.density *= 2.0),
+            ("sigma", |c| c.physics.stress *= 2.0),
+            ("d_max", |c| c.physics.d_max *= 2.0),
+            ("gravity", |c| c.physics.gravity = 9.81),
+            ("dt_factor", |c| c.numerics.dt_factor /= 2.0),
+            ("skin", |c| c.numerics.skin /= 2.0),
+            ("wall_mass_ratio", |c| c.numerics.wall_mass_ratio /= 2.0),
+            ("gas_fraction", |c| c.numerics.gas_fraction /= 2.0),
+            ("damping_ratio_cap", |c| c.numerics.damping_ratio_cap /= 2.0),
+            ("drag", |c| c.numerics.drag = 0.1),
+            ("wall_speed_cap", |c| c.numerics.wall_speed_cap /= 2.0),
+            ("check_every", |c| c.stop.check_every += 1),
+            ("ke_tol", |c| c.stop.ke_tol /= 2.0),
+            ("phi_tol", |c| c.stop.phi_tol /= 2.0),
+            ("net_tol", |c| c.stop.net_tol /= 2.0),
+            ("pc_tol", |c| c.stop.pc_tol /= 2.0),
+            ("window", |c| c.stop.window += 1),
+        ];
+        for (name, change) in changes {
+            let mut c = base.clone();
+            change(&mut c);
+            let other = c.identity();
+            assert_ne!(other.job, id.job, "{name}");
+            assert_ne!(other.compaction, id.compaction, "{name}");
+        }
+        for change in [
+            |c: &mut RunConfig| c.stop.settle_drag = 0.0,
+            |c: &mut RunConfig| c.stop.wall_tol = 0.0,
+        ] {
+            let mut c = base.clone();
+            change(&mut c);
+            assert_ne!(c.identity().job, id.job);
+            assert_eq!(c.identity().compaction, id.compaction);
+        }
+    }
+}

@@ -1,0 +1,207 @@
+//! One step's phases on worker `t` (see the module above for what each does and why), and
+//! worker 0's check of the step between the kick and the drift phase.
+
+use super::{record, Crew, Scratch, Shared, Work, KICK_KEYS, WORKER_PANICKED};
+use crate::engine::step_error::StepError;
+use crate::engine::threaded::work_sharing::mask_bit;
+use polypack_core::error::{Body, Error};
+use polypack_core::{
+    accumulate_forces, drift_particles, drift_wall, kick_velocities, kick_wall, ClassMap, Model,
+    StepReport,
+};
+use std::sync::atomic::Ordering;
+
+/// A kick block's new velocities and dashpot sums, from the kick phase to the drift phase.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Kicked {
+    pub(super) new_v: Vec<[i64; 3]>,
+    pub(super) damp: Vec<i64>,
+}
+
+fn sum_overflow(quantity: &'static str, body: Body) -> StepError {
+    StepError::Core(Error::Overflow { quantity, body })
+}
+
+/// Phase 1 for worker `t`: adds the forces of the blocks it takes into its own sums (which
+/// the last kick phase left zero). On error, the failure key of the block it failed in.
+pub(super) fn force_phase<C: ClassMap>(
+    model: &Model,
+    classes: &C,
+    sh: &Shared<'_, '_>,
+    work: &Work<'_>,
+    t: usize,
+) -> Result<(), (usize, StepError)> {
+    let touched = &work.scratch[t].touched;
+    for w in touched {
+        w.store(0, Ordering::Relaxed);
+    }
+    let mut taken = 0;
+    let mut blocks = work.force.taken_by(t);
+    let wall = accumulate_forces(
+        model,
+        classes,
+        sh.positions,
+        sh.velocities,
+        sh.wall,
+        sh.neighbors,
+        || {
+            let b = blocks.next()?;
+            taken = b;
+            for (w, m) in touched.iter().zip(sh.split.footprints.of(b)) {
+                w.store(w.load(Ordering::Relaxed) | m, Ordering::Relaxed);
+            }
+            sh.split.force_blocks.get(b).cloned()
+        },
+        &mut work.scratch[t].sums.adder(),
+    )
+    .map_err(|e| (taken, StepError::Core(e)))?;
+    *work.scratch[t]
+        .wall
+        .lock()
+        .map_err(|_| (0, WORKER_PANICKED))? = wall;
+    Ok(())
+}
+
+/// Phase 2 for worker `t`: for each block it takes, takes every worker's sums over the block
+/// (where that worker added any) and kicks the block's velocities into the block's buffer.
+pub(super) fn kick_phase<C: ClassMap>(
+    model: &Model,
+    classes: &C,
+    sh: &Shared<'_, '_>,
+    work: &Work<'_>,
+    t: usize,
+) -> Result<(), (usize, StepError)> {
+    for b in work.kick.taken_by(t) {
+        let fail = |e: Error| (KICK_KEYS + b, StepError::Core(e));
+        let panicked = |e: StepError| (KICK_KEYS + b, e);
+        let range = work.kick_blocks[b].clone();
+        let mut k = work.kicked(b).map_err(panicked)?;
+        let k = &mut *k;
+        k.new_v.resize(range.len(), [0; 3]);
+        k.damp
+            .resize(if model.damped() { range.len() } else { 0 }, 0);
+        let mut first = true;
+        for sc in work.scratch {
+            let (word, bit) = mask_bit(b);
+            if sc.touched[word].load(Ordering::Relaxed) & bit == 0 {
+                continue;
+            }
+            sc.sums
+                .take_forces(range.clone(), &mut k.new_v, first)
+                .map_err(fail)?;
+            sc.sums
+                .take_damp(range.clone(), &mut k.damp, first)
+                .map_err(fail)?;
+            first = false;
+        }
+        if first {
+            k.new_v.fill([0; 3]);
+            k.damp.fill(0);
+        }
+        kick_velocities(
+            model,
+            classes,
+            range.start,
+            &mut k.new_v,
+            &k.damp,
+            &sh.velocities.chunk(range),
+        )
+        .map_err(fail)?;
+    }
+    Ok(())
+}
+
+/// Phase 3 for worker `t`, once the step is known to succeed: commits the new velocities of
+/// the blocks it takes and moves their particles, in place.
+pub(super) fn drift_phase(
+    model: &Model,
+    sh: &Shared<'_, '_>,
+    work: &Work<'_>,
+    t: usize,
+) -> Result<(), StepError> {
+    let mut moved = false;
+    for b in work.drift.taken_by(t) {
+        let range = work.kick_blocks[b].clone();
+        let k = work.kicked(b)?;
+        moved |= drift_particles(
+            model,
+            &k.new_v,
+            &mut sh.velocities.chunk(range.clone()),
+            &mut sh.positions.chunk(range.clone()),
+            &sh.neighbors.reference()[range],
+        );
+    }
+    work.scratch[t].moved.fetch_or(moved, Ordering::Relaxed);
+    Ok(())
+}
+
+/// Marks the list for a rebuild if a particle moved far in the last drift phase.
+pub(super) fn apply_moves(sh: &mut Shared<'_, '_>, scratch: &[Scratch]) {
+    for sc in scratch {
+        if sc.moved.swap(false, Ordering::Relaxed) {
+            sh.neighbors.invalidate();
+        }
+    }
+}
+
+/// Worker 0's part between the kick and the drift phase: kicks and moves the wall. Everything
+/// fallible comes before the drift phase, so an error leaves the state of the last step.
+pub(super) fn finish_step(
+    model: &Model,
+    sh: &mut Shared<'_, '_>,
+    scratch: &[Scratch],
+) -> Result<StepReport, StepError> {
+    let (mut wall_f, mut wall_b) = (0i64, 0i64);
+    for sc in scratch {
+        let (f, b) = *sc.wall.lock().map_err(|_| WORKER_PANICKED)?;
+        wall_f = wall_f
+            .checked_add(f)
+            .ok_or(sum_overflow("wall force", Body::TopWall))?;
+        wall_b = wall_b
+            .checked_add(b)
+            .ok_or(sum_overflow("wall damping", Body::TopWall))?;
+    }
+    let vw = kick_wall(model, sh.wall, wall_f, wall_b)?;
+    drift_wall(model, sh.wall, vw);
+    Ok(StepReport {
+        rebuilt: false,
+        wall_contact_force: wall_f,
+    })
+}
+
+/// The steady part of worker `t`'s step, after worker 0 has prepared it: the force and kick
+/// phases, then (once worker 0 has checked the step and set `commit`) the drift phase.
+/// Every worker passes the same four barriers whatever fails, so none is left waiting.
+pub(super) fn worker_step<C: ClassMap>(
+    model: &Model,
+    classes: &C,
+    crew: &Crew<'_, '_, '_>,
+    between: impl FnOnce(),
+    t: usize,
+) {
+    let (shared, work, barrier, failure) =
+        (&crew.shared, &crew.work, &crew.barrier, &crew.failures[t]);
+    let r = match shared.read() {
+        Ok(sh) => force_phase(model, classes, &sh, work, t),
+        Err(_) => Err((0, WORKER_PANICKED)),
+    };
+    record(failure, r);
+    barrier.wait(); // all forces are in
+    let r = match shared.read() {
+        Ok(sh) => kick_phase(model, classes, &sh, work, t),
+        Err(_) => Err((KICK_KEYS, WORKER_PANICKED)),
+    };
+    record(failure, r);
+    barrier.wait(); // every block is kicked
+    between();
+    barrier.wait(); // worker 0 has checked the step and moved the wall
+    if crew.commit.load(Ordering::Acquire) {
+        let r = match shared.read() {
+            Ok(sh) => drift_phase(model, &sh, work, t),
+            Err(_) => Err(WORKER_PANICKED),
+        };
+        // A drift cannot fail but for a poisoned lock, i.e. a panicked worker.
+        record(failure, r.map_err(|e| (usize::MAX, e)));
+    }
+    barrier.wait(); // every block has moved
+}

@@ -1,0 +1,198 @@
+//! Golden files: small scenes replayed bit for bit.
+//!
+//! Each scene is set up by the host (seeded placement), stepped a fixed number of steps, and
+//! its raw fixed-point state compared with `tests/golden/<scene>.state` (one line per
+//! particle: x y z vx vy vz as hex of the raw bits, then the wall). On a mismatch the test
+//! names the first differing particle.
+//!
+//! How they were blessed: `POLYPACK_BLESS=1 cargo test --release --test polypack golden`
+//! rewrites the files from the current code. A re-bless changes what "correct" means, so it is
+//! a deliberate commit of its own, saying why the bits changed (and the physics tests must
+//! pass before and after).
+
+use polypack_core::hash::state_hash;
+use polypack_host::setup::packing::{setup, Numerics};
+use polypack_host::setup::physics::Physics;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+struct Golden {
+    name: &'static str,
+    alpha: f64,
+    particles: usize,
+    steps: u64,
+    damping: f64,
+    cap: f64,
+    /// Top-wall speed cap, m/s (0 = none). Only the α = 1 scene uses the default cap: at
+    /// α = 3 and 5 the smaller time step makes a capped wall need several times more steps
+    /// to reach the particles, which the debug-profile test cannot afford.
+    wall_speed_cap: f64,
+    /// Contacts the final state must have (the literal-damping scene is still compacting:
+    /// it pins the implicit dashpot path, not a finished packing).
+    min_pairs: usize,
+}
+
+const SCENES: &[Golden] = &[
+    Golden {
+        name: "a1-capped",
+        alpha: 1.0,
+        particles: 300,
+        steps: 35_000,
+        damping: 1500.0,
+        cap: 1.0,
+        wall_speed_cap: 3.0,
+        min_pairs: 150,
+    },
+    Golden {
+        name: "a3-capped",
+        alpha: 3.0,
+        particles: 300,
+        steps: 40_000,
+        damping: 1500.0,
+        cap: 1.0,
+        wall_speed_cap: 0.0,
+        min_pairs: 150,
+    },
+    Golden {
+        name: "a5-capped",
+        alpha: 5.0,
+        particles: 300,
+        steps: 100_000,
+        damping: 1500.0,
+        cap: 1.0,
+        wall_speed_cap: 0.0,
+        min_pairs: 150,
+    },
+    Golden {
+        name: "a5-literal",
+        alpha: 5.0,
+        particles: 300,
+        steps: 100_000,
+        damping: 1500.0,
+        cap: 0.0,
+        wall_speed_cap: 0.0,
+        min_pairs: 25,
+    },
+    Golden {
+        name: "a3-undamped",
+        alpha: 3.0,
+        particles: 300,
+        steps: 40_000,
+        damping: 0.0,
+        cap: 0.0,
+        wall_speed_cap: 0.0,
+        min_pairs: 25,
+    },
+];
+
+/// The scene's final state as text, its hash, its contact count and its list builds.
+fn replay(g: &Golden) -> (String, u64, usize, u64) {
+    replay_on(g, 1)
+}
+
+/// [`replay`] with the stepping on `threads` threads.
+fn replay_on(g: &Golden, threads: usize) -> (String, u64, usize, u64) {
+    let physics = Physics {
+        damping: g.damping,
+        ..Physics::default()
+    };
+    let num = Numerics {
+        damping_ratio_cap: g.cap,
+        wall_speed_cap: g.wall_speed_cap,
+        ..Numerics::default()
+    };
+    let mut p = setup(&physics, g.alpha, g.particles, 1, &num).expect("setup");
+    p.sim.set_threads(threads);
+    p.sim.run(g.steps).expect("steps");
+    let mut s = String::new();
+    for (x, v) in p.sim.positions.iter().zip(&p.sim.velocities) {
+        let b = [
+            x[0].to_bits(),
+            x[1].to_bits(),
+            x[2].to_bits(),
+            v[0].to_bits(),
+            v[1].to_bits(),
+            v[2].to_bits(),
+        ];
+        let _ = writeln!(
+            s,
+            "{:016x} {:016x} {:016x} {:016x} {:016x} {:016x}",
+            b[0], b[1], b[2], b[3], b[4], b[5]
+        );
+    }
+    let _ = writeln!(
+        s,
+        "wall {:016x} {:016x}",
+        p.sim.wall.z.to_bits(),
+        p.sim.wall.vz.to_bits()
+    );
+    let pairs = p.sim.census().expect("census").totals.pairs;
+    (
+        s,
+        state_hash(&p.sim.positions, &p.sim.velocities, &p.sim.wall),
+        pairs,
+        p.sim.builds(),
+    )
+}
+
+fn path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(format!("{name}.state"))
+}
+
+#[test]
+fn golden_scenes_replay_bit_for_bit() {
+    let bless = std::env::var_os("POLYPACK_BLESS").is_some();
+    for g in SCENES {
+        let (text, hash, pairs, builds) = replay(g);
+        // The scenes must exercise what they pin: many contacts and list rebuilds.
+        assert!(pairs >= g.min_pairs, "{}: only {pairs} contacts", g.name);
+        assert!(
+            builds >= 2,
+            "{}: only {builds} neighbour-list builds",
+            g.name
+        );
+        let file = path(g.name);
+        if bless {
+            std::fs::write(&file, format!("# state_hash {hash:016x}\n{text}"))
+                .expect("write golden");
+            eprintln!(
+                "blessed {} = {hash:016x} ({pairs} contacts, {builds} builds)",
+                g.name
+            );
+            continue;
+        }
+        let want =
+            std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        let (head, body) = want.split_once('\n').expect("header line");
+        let want_hash = head.trim_start_matches("# state_hash ").trim();
+        if body != text {
+            let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
+            panic!("{}: state differs from the golden file, first at particle {first:?}; got hash {hash:016x}, expected {want_hash}", g.name);
+        }
+        assert_eq!(format!("{hash:016x}"), want_hash, "{}", g.name);
+    }
+}
+
+/// The multi-threaded step gives the golden bits for 2, 3 and 4 threads (ranges of unequal
+/// size included), damped and undamped.
+#[test]
+fn golden_scenes_are_the_same_bits_on_any_number_of_threads() {
+    for g in SCENES
+        .iter()
+        .filter(|g| g.name == "a3-capped" || g.name == "a3-undamped" || g.name == "a5-literal")
+    {
+        let want = std::fs::read_to_string(path(g.name)).expect("golden file");
+        let body = want.split_once('\n').expect("header").1;
+        for threads in [2, 3, 4] {
+            let (text, hash, _, _) = replay_on(g, threads);
+            let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
+            assert!(
+                first.is_none(),
+                "{} on {threads} threads differs at particle {first:?} (hash {hash:016x})",
+                g.name
+            );
+        }
+    }
+}
