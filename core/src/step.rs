@@ -141,7 +141,12 @@ pub fn step<C: ClassMap>(
         &ws.damp[..],
         state.velocities,
     )?;
-    let vw = kick_wall(model, state.wall, wall_f, wall_b)?;
+    let vw = kick_wall(
+        model,
+        state.wall,
+        crate::units::Force::from_bits(wall_f),
+        crate::units::Ratio::from_bits(wall_b),
+    )?;
     let moved = drift_particles(
         model,
         &ws.forces[..n],
@@ -511,14 +516,16 @@ fn kick_range<C: ClassMap, V: Vectors<Speed> + ?Sized, const DAMPED: bool>(
     Ok(())
 }
 
-/// The top wall's new velocity (raw [`Speed`] bits) from its contact force and dashpot sum
-/// (as returned by [`accumulate_forces`], summed over ranges) and the applied load.
+/// The top wall's new velocity from its contact force and dashpot sum (the two sums
+/// [`accumulate_forces`] returns, summed over ranges, as [`Force`](crate::units::Force) and
+/// [`Ratio`](crate::units::Ratio)) and the applied load.
 pub fn kick_wall(
     model: &Model,
     wall: &crate::state::TopWall,
-    wall_f: i64,
-    wall_b: i64,
-) -> Result<i64, Error> {
+    wall_force: crate::units::Force,
+    wall_damp: crate::units::Ratio,
+) -> Result<Speed, Error> {
+    let (wall_f, wall_b) = (wall_force.to_bits(), wall_damp.to_bits());
     let load = wall_f
         .checked_sub(model.wall_load)
         .ok_or(overflow("wall force", NONE))?;
@@ -544,7 +551,7 @@ pub fn kick_wall(
     if vw.unsigned_abs() > model.speed_limit as u64 {
         return Err(blow_up(model, NONE, vw));
     }
-    Ok(vw)
+    Ok(Speed::from_bits(vw))
 }
 
 /// Commits new velocities `new_v` (from [`kick_velocities`]) and moves the particles they
@@ -586,9 +593,10 @@ where
     moved
 }
 
-/// Commits the wall's new velocity `vw` (from [`kick_wall`]) and moves it.
-pub fn drift_wall(model: &Model, wall: &mut crate::state::TopWall, vw: i64) {
-    wall.vz = Speed::from_bits(vw);
+/// Commits the wall's new velocity `vz` (from [`kick_wall`]) and moves it.
+pub fn drift_wall(model: &Model, wall: &mut crate::state::TopWall, vz: Speed) {
+    let vw = vz.to_bits();
+    wall.vz = vz;
     wall.z = crate::units::Length::from_bits(
         wall.z.to_bits() + mul_round(vw, model.dt, DRIFT_SHIFT) as i64,
     );

@@ -7,10 +7,10 @@ use std::fs;
 const CASES: &[(&str, &str)] = &[
     (
         "alpha = 2\n[numerics]\ndt = 0.1\n",
-        "line 3: unknown field `dt`, expected one of `dt_factor`",
+        "line 3: unknown key `dt` in [numerics] (allowed: dt_factor, skin",
     ),
-    ("[physic]\nkn = 1\n", "line 1: unknown field `physic`"),
-    ("frobnicate = 1\n", "line 1: unknown field `frobnicate`"),
+    ("[physic]\nkn = 1\n", "line 1: unknown section [physic] (allowed: [physics], [numerics], [stop])"),
+    ("frobnicate = 1\n", "line 1: unknown key `frobnicate` at the top level (allowed: alpha, particles, seed, init_fnv, version)"),
     ("seed = 1\nseed = 2\n", "line 2: duplicate key"),
     (
         "[stop]\nwindow = 3\n[stop]\nwindow = 4\n",
@@ -18,24 +18,24 @@ const CASES: &[(&str, &str)] = &[
     ),
     (
         "[stop]\nwindow = 2.5\n",
-        "line 2: invalid type: floating point `2.5`, expected u32",
+        "line 2: `window` = 2.5 is not a non-negative integer",
     ),
     (
         "seed = -1\n",
-        "line 1: invalid value: integer `-1`, expected u64",
+        "line 1: `seed` = -1 is not a non-negative integer",
     ),
     (
         "seed = 18446744073709551615\n",
-        "seed is out of range (at most 9223372036854775807)",
+        "line 1:",
     ),
     ("seed = 18446744073709551616\n", "line 1:"),
     (
         "alpha = \"2\"\n",
-        "line 1: invalid type: string \"2\", expected f64",
+        "line 1: `alpha` = \"2\" is not a number",
     ),
     (
         "alpha = 2\nparticles = 3.5\n",
-        "line 2: invalid type: floating point `3.5`",
+        "line 2: `particles` = 3.5 is not a non-negative integer",
     ),
     ("just text\n", "line 1:"),
     ("[physics\nkn = 1\n", "line 1:"),
@@ -51,10 +51,10 @@ const CASES: &[(&str, &str)] = &[
         "init_fnv = 12345\n",
         "this configuration starts from an imported state (init_fnv)",
     ),
-    ("physics = 3\n", "line 1: invalid type: integer `3`"),
+    ("physics = 3\n", "line 1: unknown key `physics` at the top level"),
     (
         "[stop]\nmax_steps = 1e9\n",
-        "line 2: invalid type: floating point",
+        "line 2: `max_steps` = 1000000000.0 is not a non-negative integer",
     ),
 ];
 

@@ -52,7 +52,7 @@ fn another_job_or_an_unreadable_record_is_refused_until_restart() {
             "empty",
             |d| fs::write(d.join("alpha-2/config.toml"), "frob = 1\n").expect("write"),
             &[],
-            "unknown field `frob`",
+            "unknown key `frob` at the top level",
         ),
         (
             "kn",

@@ -583,7 +583,7 @@ fn config_files_rerun_exactly_and_flags_override_them() {
     assert_eq!(o.code, 2);
     assert!(
         o.stderr
-            .contains("bad.toml line 3: unknown field `dt`, expected one of `dt_factor`"),
+            .contains("bad.toml line 3: unknown key `dt` in [numerics] (allowed: dt_factor"),
         "{}",
         o.stderr
     );

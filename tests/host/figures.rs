@@ -15,13 +15,22 @@ fn tmp(name: &str) -> PathBuf {
 /// Two α (1 and 2), two seeds each; α = 2 has three size classes in the by-size table; one
 /// packing (alpha-2) with four spheres and three contacts, one on a wall.
 fn fixture(dir: &Path) {
-    fs::write(
-        dir.join("summary.csv"),
-        "alpha,seed,phi,phi_bulk,p_c4,p_c5,p_c6\n\
-         1,1,0.62,0.63,0.1,0.2,0.3\n1,2,0.63,0.64,0.1,0.2,0.3\n\
-         2,1,0.64,0.65,0.2,0.25,0.2\n2,2,0.65,0.66,0.2,0.25,0.2\n",
-    )
-    .unwrap();
+    // Whole summary rows: α, seed, Φ, bulk Φ and P_c(4..6) as given, the rest filler.
+    let rows = [
+        (1, 1, "0.62,0.63", "0.1,0.2,0.3"),
+        (1, 2, "0.63,0.64", "0.1,0.2,0.3"),
+        (2, 1, "0.64,0.65", "0.2,0.25,0.2"),
+        (2, 2, "0.65,0.66", "0.2,0.25,0.2"),
+    ];
+    let mut summary = polypack_host::analysis::summary::HEADER.join(",") + "\n";
+    for (a, seed, phi, pc) in rows {
+        summary.push_str(&format!(
+            "{a},100,{seed},{phi},6,6,6,0.01,0.01,0.1,{pc},0.1,6,0.01,0.1,0.2,0.3,0.2,0.1,\
+             1000,1e-3,1.0,1e-3,1.0,3,20,{:016x}\n",
+            seed
+        ));
+    }
+    fs::write(dir.join("summary.csv"), summary).unwrap();
     let mut conn = String::from("alpha,seed,c,count,fraction\n");
     for a in [1, 2] {
         for s in [1, 2] {
@@ -164,6 +173,7 @@ fn bad_csv_is_named_by_file_and_line() {
         e.contains("summary.csv line 4") && e.contains("`abc`") && e.contains("phi"),
         "{e}"
     );
+    fixture(&dir);
     fs::remove_file(dir.join("connectivity.csv")).unwrap();
     let e = draw_all(&dir, None)
         .expect_err("a missing file")
@@ -176,7 +186,10 @@ fn bad_csv_is_named_by_file_and_line() {
     let e = draw_all(&dir, None)
         .expect_err("a short header")
         .to_string();
-    assert!(e.contains("summary.csv line 2"), "{e}");
+    assert!(
+        e.contains("summary.csv line 1: not the summary header"),
+        "{e}"
+    );
     let o = polypack_host::cli::execute(["host", "figures", dir.join("nowhere").to_str().unwrap()]);
     assert_eq!(o.code, 2);
     assert!(
@@ -186,6 +199,6 @@ fn bad_csv_is_named_by_file_and_line() {
     );
     let o = polypack_host::cli::execute(["host", "figures", dir.to_str().unwrap()]);
     assert_eq!(o.code, 2);
-    assert!(o.stderr.contains("summary.csv line 2"), "{}", o.stderr);
+    assert!(o.stderr.contains("summary.csv line 1"), "{}", o.stderr);
     let _ = fs::remove_dir_all(&dir);
 }

@@ -114,6 +114,39 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
         state_hash: hash,
     };
 
+    write_particles(p, dir, &class, &diameter, &census)?;
+    // Contact forces in newtons: k_n δ, δ in d_min.
+    let newtons = p.reduced.d_min * p.stiffness();
+    write_contacts(dir, &chains, newtons)?;
+    atomic::write(
+        &dir.join("snapshot.xyz"),
+        xyz(p, &diameter, &class).as_bytes(),
+    )?;
+    atomic::write(
+        &dir.join("snapshot.vtk"),
+        vtk(p, &diameter, &class, &chains, newtons).as_bytes(),
+    )?;
+
+    write_connectivity(p, dir, s)?;
+    // Written last: its presence marks the packing as finished.
+    SummaryRow::write(&dir.join("result.csv"), std::slice::from_ref(&row))?;
+    Ok(Finished {
+        structure,
+        row,
+        max_overlap_ratio,
+        hash,
+    })
+}
+
+/// `particles.csv`: every particle's class, diameter, position, velocity and contact number.
+fn write_particles(
+    p: &Packing,
+    dir: &Path,
+    class: &[usize],
+    diameter: &[f64],
+    census: &crate::engine::simulation::Census,
+) -> io::Result<()> {
+    let n = p.sim.len();
     let contacts = census
         .pair_counts
         .iter()
@@ -142,10 +175,11 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
             "id", "class", "d_r", "x", "y", "z", "vx", "vy", "vz", "contacts",
         ],
         &rows,
-    )?;
+    )
+}
 
-    // Contact forces in newtons: k_n δ, δ in d_min.
-    let newtons = p.reduced.d_min * p.stiffness();
+/// `contacts.csv`: pairs and wall contacts with their overlap and normal force in newtons.
+fn write_contacts(dir: &Path, chains: &[Chain], newtons: f64) -> io::Result<()> {
     let rows: Vec<Vec<String>> = chains
         .iter()
         .map(|c| {
@@ -167,16 +201,13 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
         &dir.join("contacts.csv"),
         &["i", "j", "kind", "overlap", "normal_force_n"],
         &rows,
-    )?;
-    atomic::write(
-        &dir.join("snapshot.xyz"),
-        xyz(p, &diameter, &class).as_bytes(),
-    )?;
-    atomic::write(
-        &dir.join("snapshot.vtk"),
-        vtk(p, &diameter, &class, &chains, newtons).as_bytes(),
-    )?;
+    )
+}
 
+/// The packing's connectivity tables: P(c) of the whole cell and of the bulk window, and
+/// P(d_r, c).
+fn write_connectivity(p: &Packing, dir: &Path, s: &Structure) -> io::Result<()> {
+    let n = p.sim.len();
     for (name, counts) in [
         ("connectivity.csv", &s.pc_counts),
         ("connectivity_bulk.csv", &s.pc_counts_bulk),
@@ -211,15 +242,7 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
             ]);
         }
     }
-    atomic::write_csv(&dir.join("connectivity_by_size.csv"), BY_SIZE_HEADER, &by)?;
-    // Written last: its presence marks the packing as finished.
-    SummaryRow::write(&dir.join("result.csv"), std::slice::from_ref(&row))?;
-    Ok(Finished {
-        structure,
-        row,
-        max_overlap_ratio,
-        hash,
-    })
+    atomic::write_csv(&dir.join("connectivity_by_size.csv"), BY_SIZE_HEADER, &by)
 }
 
 /// Extended XYZ (OVITO reads it): positions in `d_min`, radius, class, contacts.

@@ -10,6 +10,6 @@ pub fn default_config() -> String {
          # and seed come from --alpha and --seeds. Units: SI. d_max defaults to\n\
          # 1e-3 kn / (4 sigma), so that delta_max / d_max ~ 1e-3.\n",
     );
-    s.push_str(&RunConfig::default().to_toml());
+    s.push_str(&crate::config::file::write_commented(&RunConfig::default()));
     s
 }

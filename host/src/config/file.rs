@@ -1,96 +1,34 @@
-//! The configuration file (TOML), read and written with the `toml` crate: integers stay
-//! integers (a seed above 2^53 is kept exactly), floats are written in a form that reads back
-//! to the same bits, unknown keys and sections are refused, and every error names the file,
-//! the line and what is wrong.
+//! The configuration file (TOML, read with the `toml` crate and walked against
+//! [`KEYS`](crate::config::keys::KEYS)): integers stay integers (a seed above 2^53 is kept
+//! exactly), floats are written in a form that reads back to the same bits, unknown keys and
+//! sections are refused, and every error names the file, the line and what is allowed.
 
+use crate::config::keys::{find, Key, Value, KEYS};
 use crate::config::RunConfig;
-use crate::error::InputError;
-use serde::{Deserialize, Serialize};
+use crate::error::{show, InputError};
 use std::path::Path;
 
-/// `[physics]`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PhysicsKeys {
-    kn: Option<f64>,
-    cn: Option<f64>,
-    density: Option<f64>,
-    sigma: Option<f64>,
-    d_max: Option<f64>,
-    gravity: Option<f64>,
-}
+/// The tables a file may have besides the top level.
+const SECTIONS: [&str; 3] = ["physics", "numerics", "stop"];
 
-/// `[numerics]`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct NumericsKeys {
-    dt_factor: Option<f64>,
-    skin: Option<f64>,
-    wall_mass_ratio: Option<f64>,
-    gas_fraction: Option<f64>,
-    damping_ratio_cap: Option<f64>,
-    drag: Option<f64>,
-    wall_speed_cap: Option<f64>,
-}
-
-/// `[stop]`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct StopKeys {
-    check_every: Option<u64>,
-    ke_tol: Option<f64>,
-    phi_tol: Option<f64>,
-    net_tol: Option<f64>,
-    pc_tol: Option<f64>,
-    window: Option<u32>,
-    max_steps: Option<u64>,
-    settle_drag: Option<f64>,
-    wall_tol: Option<f64>,
-}
-
-/// A whole file: every key optional.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct Keys {
-    /// The polypack that wrote a packing's record (absent in a hand-written file).
-    version: Option<String>,
-    alpha: Option<f64>,
-    particles: Option<u64>,
-    seed: Option<u64>,
-    init_fnv: Option<u64>,
-    physics: Option<PhysicsKeys>,
-    numerics: Option<NumericsKeys>,
-    stop: Option<StopKeys>,
-}
+/// Keys added after polypack first wrote records, whose default changed what a run does, with
+/// the value polypack ran with before them: a record (a file with polypack's `version` line)
+/// that lacks one means that value, not today's default.
+const BEFORE_THE_KEY: &[(&str, &str, f64)] =
+    &[("stop", "settle_drag", 0.0), ("stop", "wall_tol", 0.0)];
 
 /// The settings of one file, and which keys it set.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default)]
 pub struct FileSettings {
-    keys: Keys,
-}
-
-/// Sets `$dst` from `$src` unless the key is skipped.
-macro_rules! set {
-    ($skip:expr, $src:expr, $key:ident => $dst:expr) => {
-        if let Some(v) = $src.$key {
-            if !$skip(stringify!($key)) {
-                $dst = v;
-            }
-        }
-    };
+    entries: Vec<(&'static Key, Value)>,
 }
 
 impl FileSettings {
     /// Whether the file set `section.key` (`section` "" for the top level).
     pub fn has(&self, section: &str, key: &str) -> bool {
-        let table = match section {
-            "" => toml::Table::try_from(&self.keys),
-            "physics" => toml::Table::try_from(self.keys.physics.clone().unwrap_or_default()),
-            "numerics" => toml::Table::try_from(self.keys.numerics.clone().unwrap_or_default()),
-            "stop" => toml::Table::try_from(self.keys.stop.clone().unwrap_or_default()),
-            _ => return false,
-        };
-        table.is_ok_and(|t| t.contains_key(key))
+        self.entries
+            .iter()
+            .any(|(k, _)| k.section == section && k.name == key)
     }
 
     /// Writes every setting of the file into `config`.
@@ -100,45 +38,17 @@ impl FileSettings {
 
     /// Writes the settings of the file into `config`, except those whose key `skip` names
     /// (the flags given on the command line, which win).
-    pub fn apply_unless(&self, c: &mut RunConfig, skip: impl Fn(&str) -> bool) {
-        let k = &self.keys;
-        set!(skip, k, alpha => c.alpha);
-        if let Some(n) = k.particles.filter(|_| !skip("particles")) {
-            // Larger than any address space: refused by the particle check, not wrapped.
-            c.particles = usize::try_from(n).unwrap_or(usize::MAX);
+    pub fn apply_unless(&self, config: &mut RunConfig, skip: impl Fn(&str) -> bool) {
+        for (key, value) in &self.entries {
+            if !skip(key.name) {
+                (key.set)(config, *value);
+            }
         }
-        set!(skip, k, seed => c.seed);
-        set!(skip, k, init_fnv => c.init_fnv);
-        let p = k.physics.clone().unwrap_or_default();
-        set!(skip, p, kn => c.physics.stiffness);
-        set!(skip, p, cn => c.physics.damping);
-        set!(skip, p, density => c.physics.density);
-        set!(skip, p, sigma => c.physics.stress);
-        set!(skip, p, d_max => c.physics.d_max);
-        set!(skip, p, gravity => c.physics.gravity);
-        let n = k.numerics.clone().unwrap_or_default();
-        set!(skip, n, dt_factor => c.numerics.dt_factor);
-        set!(skip, n, skin => c.numerics.skin);
-        set!(skip, n, wall_mass_ratio => c.numerics.wall_mass_ratio);
-        set!(skip, n, gas_fraction => c.numerics.gas_fraction);
-        set!(skip, n, damping_ratio_cap => c.numerics.damping_ratio_cap);
-        set!(skip, n, drag => c.numerics.drag);
-        set!(skip, n, wall_speed_cap => c.numerics.wall_speed_cap);
-        let s = k.stop.clone().unwrap_or_default();
-        set!(skip, s, check_every => c.stop.check_every);
-        set!(skip, s, ke_tol => c.stop.ke_tol);
-        set!(skip, s, phi_tol => c.stop.phi_tol);
-        set!(skip, s, net_tol => c.stop.net_tol);
-        set!(skip, s, pc_tol => c.stop.pc_tol);
-        set!(skip, s, window => c.stop.window);
-        set!(skip, s, max_steps => c.stop.max_steps);
-        set!(skip, s, settle_drag => c.stop.settle_drag);
-        set!(skip, s, wall_tol => c.stop.wall_tol);
     }
 }
 
 /// The 1-based line of byte offset `at` in `text`.
-fn line_of(text: &str, at: usize) -> usize {
+fn line_at(text: &str, at: usize) -> usize {
     text.as_bytes()[..at.min(text.len())]
         .iter()
         .filter(|&&b| b == b'\n')
@@ -146,36 +56,96 @@ fn line_of(text: &str, at: usize) -> usize {
         + 1
 }
 
+/// The line where `name` is set in `section` (or where `[name]` opens, for a section).
+fn line_of(text: &str, section: &str, name: &str) -> Option<usize> {
+    let mut current = "";
+    for (k, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if let Some(s) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            current = s.trim();
+            if section.is_empty() && current == name {
+                return Some(k + 1);
+            }
+            continue;
+        }
+        let key = line.split('=').next().unwrap_or("").trim();
+        if current == section && (key == name || key.ends_with(&format!(".{name}"))) {
+            return Some(k + 1);
+        }
+    }
+    None
+}
+
 /// Parses a configuration file's text (`file` names it in errors).
 pub fn parse(text: &str, file: &Path) -> Result<FileSettings, InputError> {
-    let mut keys: Keys = toml::from_str(text).map_err(|e| {
-        let line = e.span().map_or(String::new(), |s| {
-            format!(" line {}", line_of(text, s.start))
-        });
-        let message = e.message().trim().replace('\n', "; ");
-        InputError(format!("{}{line}: {message}", file.display()))
+    let at = |line: Option<usize>, msg: String| {
+        let line = line.map_or(String::new(), |l| format!(" line {l}"));
+        InputError(format!("{}{line}: {msg}", file.display()))
+    };
+    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+        let line = e.span().map(|s| line_at(text, s.start));
+        at(line, e.message().trim().replace('\n', "; "))
     })?;
-    if keys.version.is_some() {
-        // A record written before the settle phase existed ran without one: it says what was
-        // run, not today's default. A hand-written file without the keys means the defaults.
-        let stop = keys.stop.get_or_insert_with(StopKeys::default);
-        stop.settle_drag.get_or_insert(0.0);
-        stop.wall_tol.get_or_insert(0.0);
+    let mut settings = FileSettings::default();
+    let mut record = false;
+    for (name, value) in &table {
+        match value {
+            toml::Value::Table(t) if SECTIONS.contains(&name.as_str()) => {
+                for (k, v) in t {
+                    settings
+                        .entries
+                        .push(entry(name, k, v).map_err(|m| at(line_of(text, name, k), m))?);
+                }
+            }
+            toml::Value::Table(_) => {
+                return Err(at(
+                    line_of(text, "", name),
+                    format!("unknown section [{name}] (allowed: [physics], [numerics], [stop])"),
+                ))
+            }
+            toml::Value::String(_) if name == "version" => record = true,
+            _ => settings
+                .entries
+                .push(entry("", name, value).map_err(|m| at(line_of(text, "", name), m))?),
+        }
     }
-    let settings = FileSettings { keys };
-    for (flag, value) in [
-        ("particles", settings.keys.particles),
-        ("seed", settings.keys.seed),
-    ] {
-        if value.is_some_and(|v| v > i64::MAX as u64) {
-            return Err(InputError(format!(
-                "{}: {flag} is out of range (at most {})",
-                file.display(),
-                i64::MAX
-            )));
+    if record {
+        for &(section, name, v) in BEFORE_THE_KEY {
+            if let (false, Some(key)) = (settings.has(section, name), find(section, name)) {
+                settings.entries.push((key, Value::Real(v)));
+            }
         }
     }
     Ok(settings)
+}
+
+/// One `name = value` of `section`, checked against its key.
+fn entry(section: &str, name: &str, value: &toml::Value) -> Result<(&'static Key, Value), String> {
+    let Some(key) = find(section, name) else {
+        let allowed: Vec<&str> = KEYS
+            .iter()
+            .filter(|k| k.section == section)
+            .map(|k| k.name)
+            .chain(section.is_empty().then_some("version"))
+            .collect();
+        let place = if section.is_empty() {
+            "at the top level".to_string()
+        } else {
+            format!("in [{section}]")
+        };
+        return Err(format!(
+            "unknown key `{name}` {place} (allowed: {})",
+            allowed.join(", ")
+        ));
+    };
+    let v = match (key.count, value) {
+        (true, toml::Value::Integer(i)) if *i >= 0 => Value::Count(*i as u64),
+        (true, _) => return Err(format!("`{name}` = {value} is not a non-negative integer")),
+        (false, toml::Value::Integer(i)) => Value::Real(*i as f64),
+        (false, toml::Value::Float(f)) => Value::Real(*f),
+        (false, _) => return Err(format!("`{name}` = {value} is not a number")),
+    };
+    Ok((key, v))
 }
 
 /// Reads and parses the configuration file at `path`.
@@ -185,82 +155,67 @@ pub fn read(path: &Path) -> Result<FileSettings, InputError> {
     parse(&text, path)
 }
 
-/// `config` as TOML (every key; `init_fnv` only for an imported state). Largest seed and
-/// particle count are TOML's integer range, which the command line enforces.
-pub fn write(config: &RunConfig) -> String {
-    let p = &config.physics;
-    let n = &config.numerics;
-    let s = &config.stop;
-    let keys = Keys {
-        version: Some(env!("CARGO_PKG_VERSION").to_string()),
-        alpha: Some(config.alpha),
-        particles: Some(config.particles as u64),
-        seed: Some(config.seed),
-        init_fnv: (config.init_fnv != 0).then_some(config.init_fnv),
-        physics: Some(PhysicsKeys {
-            kn: Some(p.stiffness),
-            cn: Some(p.damping),
-            density: Some(p.density),
-            sigma: Some(p.stress),
-            d_max: Some(p.d_max),
-            gravity: Some(p.gravity),
-        }),
-        numerics: Some(NumericsKeys {
-            dt_factor: Some(n.dt_factor),
-            skin: Some(n.skin),
-            wall_mass_ratio: Some(n.wall_mass_ratio),
-            gas_fraction: Some(n.gas_fraction),
-            damping_ratio_cap: Some(n.damping_ratio_cap),
-            drag: Some(n.drag),
-            wall_speed_cap: Some(n.wall_speed_cap),
-        }),
-        stop: Some(StopKeys {
-            check_every: Some(s.check_every),
-            ke_tol: Some(s.ke_tol),
-            phi_tol: Some(s.phi_tol),
-            net_tol: Some(s.net_tol),
-            pc_tol: Some(s.pc_tol),
-            window: Some(s.window),
-            max_steps: Some(s.max_steps),
-            settle_drag: Some(s.settle_drag),
-            wall_tol: Some(s.wall_tol),
-        }),
-    };
-    // Every value is a finite float or an integer within i64 (validated before a record is
-    // written), which TOML always represents; the fallback keeps this total.
-    toml::to_string(&keys).unwrap_or_else(|e| format!("# not representable in TOML: {e}\n"))
+/// A value as TOML writes it (a float reads back to the same bits).
+fn toml_value(v: Value) -> String {
+    match v {
+        Value::Real(f) => toml::Value::Float(f).to_string(),
+        Value::Count(n) => n.to_string(),
+    }
 }
 
-/// The keys in which two configurations differ, as `key: old -> new` (for the message that
-/// refuses to replace a packing).
-pub fn differences(old: &RunConfig, new: &RunConfig) -> Vec<String> {
-    let (a, b) = (flatten(old), flatten(new));
-    a.iter()
-        .zip(&b)
-        .filter(|(x, y)| x.1 != y.1)
-        .map(|(x, y)| format!("{} {} -> {}", x.0, x.1, y.1))
-        .collect()
-}
-
-/// `(section.key, value)` of every key of `config`, in file order.
-fn flatten(config: &RunConfig) -> Vec<(String, String)> {
-    let table: toml::Table = toml::from_str(&write(config)).unwrap_or_default();
-    // Written only for an imported state: compared explicitly (0 = none).
-    let mut out = vec![("init_fnv".to_string(), config.init_fnv.to_string())];
-    let shown = |v: &toml::Value| match v {
-        toml::Value::Float(f) => crate::error::show(*f),
-        other => other.to_string(),
-    };
-    for (k, v) in &table {
-        match v {
-            toml::Value::Table(t) => {
-                out.extend(t.iter().map(|(kk, vv)| (format!("{k}.{kk}"), shown(vv))))
+/// `config` as TOML: every key (`init_fnv` only for an imported state), each after its
+/// meaning as a comment when `comments`.
+fn render(config: &RunConfig, comments: bool) -> String {
+    let mut s = format!("version = \"{}\"\n", env!("CARGO_PKG_VERSION"));
+    for section in std::iter::once("").chain(SECTIONS) {
+        if !section.is_empty() {
+            s.push_str(&format!("\n[{section}]\n"));
+        }
+        for key in KEYS.iter().filter(|k| k.section == section) {
+            if key.name == "init_fnv" && config.init_fnv == 0 {
+                continue;
             }
-            _ if k == "version" || k == "init_fnv" => {}
-            _ => out.push((k.clone(), shown(v))),
+            if comments {
+                s.push_str(&format!("# {} (flag {})\n", key.help, key.flag_name()));
+            }
+            s.push_str(&format!(
+                "{} = {}\n",
+                key.name,
+                toml_value((key.get)(config))
+            ));
         }
     }
-    out
+    s
+}
+
+/// `config` as a packing's record.
+pub fn write(config: &RunConfig) -> String {
+    render(config, false)
+}
+
+/// `config` with every key's meaning as a comment above it (`host config --default`).
+pub fn write_commented(config: &RunConfig) -> String {
+    render(config, true)
+}
+
+/// The keys in which two configurations differ, as `section.key old -> new` (for the message
+/// that refuses to replace a packing).
+pub fn differences(old: &RunConfig, new: &RunConfig) -> Vec<String> {
+    let shown = |v: Value| match v {
+        Value::Real(f) => show(f),
+        Value::Count(n) => n.to_string(),
+    };
+    KEYS.iter()
+        .filter_map(|k| {
+            let (a, b) = ((k.get)(old), (k.get)(new));
+            let name = if k.section.is_empty() {
+                k.name.to_string()
+            } else {
+                format!("{}.{}", k.section, k.name)
+            };
+            (a.bits() != b.bits()).then(|| format!("{name} {} -> {}", shown(a), shown(b)))
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -328,18 +283,31 @@ mod tests {
         let cases = [
             (
                 "alpha = 2\n[numerics]\ndt = 0.1\n",
-                "my.toml line 3: unknown field `dt`",
+                "my.toml line 3: unknown key `dt` in [numerics] (allowed: dt_factor,",
             ),
             (
                 "[stop]\nwindow = 2.5\n",
-                "my.toml line 2: invalid type: floating point `2.5`",
+                "my.toml line 2: `window` = 2.5 is not a non-negative integer",
             ),
-            ("[physic]\n", "my.toml line 1: unknown field `physic`"),
+            (
+                "[physic]\n",
+                "my.toml line 1: unknown section [physic] (allowed: [physics]",
+            ),
+            (
+                "physic = 1\n",
+                "my.toml line 1: unknown key `physic` at the top level",
+            ),
             ("seed = 1\nseed = 2\n", "my.toml line 2: duplicate key"),
             ("[stop]\n[stop]\n", "my.toml line 2: duplicate key"),
-            ("seed = -1\n", "my.toml line 1: invalid value: integer `-1`"),
+            (
+                "seed = -1\n",
+                "my.toml line 1: `seed` = -1 is not a non-negative integer",
+            ),
             ("just text\n", "my.toml line 1:"),
-            ("alpha = \"2\"\n", "my.toml line 1: invalid type: string"),
+            (
+                "alpha = \"2\"\n",
+                "my.toml line 1: `alpha` = \"2\" is not a number",
+            ),
         ];
         for (text, want) in cases {
             let e = parse(text, p).expect_err(text).0;
@@ -367,7 +335,7 @@ mod tests {
         b.numerics.dt_factor = 0.5;
         b.seed = 3;
         let d = differences(&base(), &b);
-        assert_eq!(d, ["numerics.dt_factor 0.02 -> 0.5", "seed 1 -> 3"]);
+        assert_eq!(d, ["seed 1 -> 3", "numerics.dt_factor 0.02 -> 0.5"]);
         b.stop.ke_tol = 1e-300;
         let d = differences(&base(), &b);
         assert!(

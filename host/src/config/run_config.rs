@@ -2,6 +2,7 @@
 //! as TOML next to the results so the packing can be rerun exactly and a resume can check it
 //! is continuing the same job.
 
+use crate::config::keys::{Role, KEYS};
 use crate::io::checkpoint::JobId;
 use crate::protocol::StopCriterion;
 use crate::setup::packing::Numerics;
@@ -98,50 +99,18 @@ impl RunConfig {
     /// continues the same job.
     pub fn identity(&self) -> JobId {
         let mut h = Fields::default();
-        h.add("alpha", self.alpha.to_bits());
-        h.add("particles", self.particles as u64);
-        h.add("seed", self.seed);
-        h.add("init_fnv", self.init_fnv);
-        let p = &self.physics;
-        for (k, v) in [
-            ("kn", p.stiffness),
-            ("cn", p.damping),
-            ("density", p.density),
-            ("sigma", p.stress),
-            ("d_max", p.d_max),
-            ("gravity", p.gravity),
-        ] {
-            h.add(k, v.to_bits());
+        let mut compaction = None;
+        for key in KEYS {
+            match key.role {
+                Role::StopOnly => continue,
+                Role::Settle if compaction.is_none() => compaction = Some(h.finish()),
+                _ => {}
+            }
+            h.add(key.name, (key.get)(self).bits());
         }
-        let n = &self.numerics;
-        for (k, v) in [
-            ("dt_factor", n.dt_factor),
-            ("skin", n.skin),
-            ("wall_mass_ratio", n.wall_mass_ratio),
-            ("gas_fraction", n.gas_fraction),
-            ("damping_ratio_cap", n.damping_ratio_cap),
-            ("drag", n.drag),
-            ("wall_speed_cap", n.wall_speed_cap),
-        ] {
-            h.add(k, v.to_bits());
-        }
-        let s = &self.stop;
-        h.add("check_every", s.check_every);
-        h.add("window", u64::from(s.window));
-        for (k, v) in [
-            ("ke_tol", s.ke_tol),
-            ("phi_tol", s.phi_tol),
-            ("net_tol", s.net_tol),
-            ("pc_tol", s.pc_tol),
-        ] {
-            h.add(k, v.to_bits());
-        }
-        let compaction = h.finish();
-        h.add("settle_drag", s.settle_drag.to_bits());
-        h.add("wall_tol", s.wall_tol.to_bits());
         JobId {
             job: h.finish(),
-            compaction,
+            compaction: compaction.unwrap_or_else(|| h.finish()),
         }
     }
 

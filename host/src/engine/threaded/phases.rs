@@ -161,7 +161,12 @@ pub(super) fn finish_step(
             .checked_add(b)
             .ok_or(sum_overflow("wall damping", Body::TopWall))?;
     }
-    let vw = kick_wall(model, sh.wall, wall_f, wall_b)?;
+    let vw = kick_wall(
+        model,
+        sh.wall,
+        polypack_core::Force::from_bits(wall_f),
+        polypack_core::Ratio::from_bits(wall_b),
+    )?;
     drift_wall(model, sh.wall, vw);
     Ok(StepReport {
         rebuilt: false,
