@@ -15,7 +15,6 @@ pub use table1::table1;
 use crate::error::Error;
 use crate::error::InputError;
 use crate::io::out_lock::OutLock;
-use crate::sweep::Sweep;
 use clap::parser::ValueSource;
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::ffi::OsString;
@@ -229,21 +228,7 @@ fn dispatch(command: Command, explicit: &[String], stdout: &mut String) -> Resul
         } => common
             .config(alpha, seed, explicit)
             .map_err(Error::Input)
-            .and_then(|c| {
-                run::run(
-                    Sweep {
-                        jobs: vec![c],
-                        out: common.out.clone(),
-                        force: common.force,
-                        quiet: common.quiet,
-                        labels: Vec::new(),
-                        restart: common.restart,
-                        whole: None,
-                    },
-                    common.threads,
-                    stdout,
-                )
-            }),
+            .and_then(|c| run::run(common.sweep(vec![c]), common.threads, stdout)),
         Command::ExportLammps { dir, out } => export::export_lammps(&dir, &out),
         Command::Merge { out, shards, quiet } => crate::sweep::merge::merge(&out, &shards)
             .and_then(|(rows, _lock)| {

@@ -5,6 +5,7 @@ use crate::config::keys::{Key, Value, KEYS};
 use crate::config::RunConfig;
 use crate::error::InputError;
 use crate::setup::physics;
+use crate::sweep::Sweep;
 use clap::{Arg, ArgMatches, Args, FromArgMatches};
 use std::path::PathBuf;
 
@@ -100,6 +101,19 @@ impl Common {
             None => {}
         }
         Ok(c)
+    }
+
+    /// A sweep of `jobs` into `--out` with these options.
+    pub fn sweep(&self, jobs: Vec<RunConfig>) -> Sweep {
+        Sweep {
+            jobs,
+            out: self.out.clone(),
+            force: self.force,
+            quiet: self.quiet,
+            labels: Vec::new(),
+            restart: self.restart,
+            whole: None,
+        }
     }
 
     /// The configuration from the flags alone (every key not given at its default; `d_max`

@@ -28,15 +28,7 @@ pub(super) fn jobs(
             jobs.push(common.config(a, s, &explicit)?);
         }
     }
-    Ok(Sweep {
-        jobs,
-        out: common.out.clone(),
-        force: common.force,
-        quiet: common.quiet,
-        labels: Vec::new(),
-        restart: common.restart,
-        whole: None,
-    })
+    Ok(common.sweep(jobs))
 }
 
 /// Validates the whole sweep, then locks its output directory for the runs and the figures.
