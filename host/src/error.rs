@@ -52,14 +52,6 @@ impl Error {
             Error::Interrupted(_) => 130,
         }
     }
-
-    /// An I/O error on `path`.
-    pub fn io(path: &std::path::Path) -> impl Fn(std::io::Error) -> Error + '_ {
-        move |error| Error::Io {
-            path: path.to_path_buf(),
-            error,
-        }
-    }
 }
 
 impl fmt::Display for Error {
