@@ -11,7 +11,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use polypack_host::config::RunConfig;
 use polypack_host::io::checkpoint::{encode, restore};
-use polypack_host::protocol::{compact, StopCriterion, Watch};
+use polypack_host::protocol::{compact, Hooks, StopCriterion, Watch};
 use polypack_host::setup::packing::{setup, tile, Numerics, Packing};
 use polypack_host::setup::physics::Physics;
 use std::path::PathBuf;
@@ -53,11 +53,14 @@ fn base(alpha: f64) -> Packing {
             compact(
                 &mut p,
                 &StopCriterion::default(),
+                None,
                 &mut Watch::default(),
-                0,
-                &mut |_, _| Ok(()),
-                &mut |_| {},
-                &|| false,
+                &mut Hooks {
+                    checkpoint_every: 0,
+                    checkpoint: &mut |_, _| Ok(()),
+                    progress: &mut |_| {},
+                    interrupted: &|| false,
+                },
             )
             .expect("fixture compacts");
             std::fs::create_dir_all(&dir).expect("cache dir");

@@ -2,7 +2,7 @@
 
 use polypack_core::{Force, Length, Model, Ratio, Speed, TopWall};
 use polypack_host::engine::simulation::Simulation;
-use polypack_host::protocol::{compact, StopCriterion, Watch};
+use polypack_host::protocol::{compact, Hooks, StopCriterion, Watch};
 use polypack_host::setup::packing::{setup, Numerics, Packing, SpecValues};
 use polypack_host::setup::physics::Physics;
 
@@ -107,11 +107,14 @@ pub fn compacted_column(seed: u64) -> (Packing, Watch) {
     compact(
         &mut p,
         &stop,
+        None,
         &mut watch,
-        0,
-        &mut |_, _| Ok(()),
-        &mut |_| {},
-        &|| false,
+        &mut Hooks {
+            checkpoint_every: 0,
+            checkpoint: &mut |_, _| Ok(()),
+            progress: &mut |_| {},
+            interrupted: &|| false,
+        },
     )
     .expect("compacts");
     (p, watch)

@@ -369,6 +369,11 @@ impl Model {
         ]
     }
 
+    /// The load on the top wall.
+    pub fn wall_load(&self) -> crate::units::Force {
+        crate::units::Force::from_bits(self.wall_load)
+    }
+
     /// The time step.
     pub fn dt(&self) -> Ratio {
         Ratio::from_bits(self.dt)

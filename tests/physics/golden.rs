@@ -30,6 +30,9 @@ struct Golden {
     /// Contacts the final state must have (the literal-damping scene is still compacting:
     /// it pins the implicit dashpot path, not a finished packing).
     min_pairs: usize,
+    /// FIRE iterations after the steps, from rest, under the default relaxation settings
+    /// (0 = none): pins the relaxation's integer arithmetic.
+    relax: u64,
 }
 
 const SCENES: &[Golden] = &[
@@ -42,6 +45,7 @@ const SCENES: &[Golden] = &[
         cap: 1.0,
         wall_speed_cap: 3.0,
         min_pairs: 150,
+        relax: 0,
     },
     Golden {
         name: "a3-capped",
@@ -52,6 +56,7 @@ const SCENES: &[Golden] = &[
         cap: 1.0,
         wall_speed_cap: 0.0,
         min_pairs: 150,
+        relax: 0,
     },
     Golden {
         name: "a5-capped",
@@ -62,6 +67,7 @@ const SCENES: &[Golden] = &[
         cap: 1.0,
         wall_speed_cap: 0.0,
         min_pairs: 150,
+        relax: 0,
     },
     Golden {
         name: "a5-literal",
@@ -72,6 +78,7 @@ const SCENES: &[Golden] = &[
         cap: 0.0,
         wall_speed_cap: 0.0,
         min_pairs: 25,
+        relax: 0,
     },
     Golden {
         name: "a3-undamped",
@@ -82,6 +89,18 @@ const SCENES: &[Golden] = &[
         cap: 0.0,
         wall_speed_cap: 0.0,
         min_pairs: 25,
+        relax: 0,
+    },
+    Golden {
+        name: "a3-fire",
+        alpha: 3.0,
+        particles: 300,
+        steps: 40_000,
+        damping: 1500.0,
+        cap: 1.0,
+        wall_speed_cap: 0.0,
+        min_pairs: 150,
+        relax: 3_000,
     },
 ];
 
@@ -104,6 +123,21 @@ fn replay_on(g: &Golden, threads: usize) -> (String, u64, usize, u64) {
     let mut p = setup(&physics, g.alpha, g.particles, 1, &num).expect("setup");
     p.sim.set_threads(threads);
     p.sim.run(g.steps).expect("steps");
+    if g.relax > 0 {
+        let fm = p
+            .start_relaxation(&polypack_host::protocol::RelaxSettings::default())
+            .expect("relaxation model");
+        for v in &mut p.sim.velocities {
+            *v = [polypack_core::Speed::ZERO; 3];
+        }
+        p.sim.wall.vz = polypack_core::Speed::ZERO;
+        let mut fire = polypack_core::Fire::default();
+        let out = p
+            .sim
+            .relax(&fm, &mut fire, g.relax, false)
+            .expect("relaxes");
+        assert_eq!(out.iterations, g.relax);
+    }
     let mut s = String::new();
     for (x, v) in p.sim.positions.iter().zip(&p.sim.velocities) {
         let b = [
@@ -176,12 +210,12 @@ fn golden_scenes_replay_bit_for_bit() {
 }
 
 /// The multi-threaded step gives the golden bits for 2, 3 and 4 threads (ranges of unequal
-/// size included), damped and undamped.
+/// size included), damped and undamped, and so does a relaxation after it.
 #[test]
 fn golden_scenes_are_the_same_bits_on_any_number_of_threads() {
     for g in SCENES
         .iter()
-        .filter(|g| g.name == "a3-capped" || g.name == "a3-undamped" || g.name == "a5-literal")
+        .filter(|g| ["a3-capped", "a3-undamped", "a5-literal", "a3-fire"].contains(&g.name))
     {
         let want = std::fs::read_to_string(path(g.name)).expect("golden file");
         let body = want.split_once('\n').expect("header").1;

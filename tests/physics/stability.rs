@@ -6,7 +6,7 @@ use crate::support::Scene;
 use polypack_core::{Body, Error, Length, Speed};
 use polypack_host::analysis::outputs::finish;
 use polypack_host::engine::step_error::StepError;
-use polypack_host::protocol::{compact, RunError, StopCriterion, Watch};
+use polypack_host::protocol::{compact, Hooks, RunError, StopCriterion, Watch};
 use polypack_host::setup::packing::{setup, Numerics, Packing, SpecValues};
 use polypack_host::setup::physics::Physics;
 use std::time::Instant;
@@ -16,11 +16,14 @@ fn settle(p: &mut Packing, stop: &StopCriterion) -> Result<(), RunError> {
     compact(
         p,
         stop,
+        None,
         &mut Watch::default(),
-        0,
-        &mut |_, _| Ok(()),
-        &mut |_| {},
-        &|| false,
+        &mut Hooks {
+            checkpoint_every: 0,
+            checkpoint: &mut |_, _| Ok(()),
+            progress: &mut |_| {},
+            interrupted: &|| false,
+        },
     )
 }
 

@@ -260,7 +260,7 @@ fn dispatch(command: Command, explicit: &[String], stdout: &mut String) -> Resul
                     &c,
                     common.out.clone(),
                     common.force,
-                    common.quiet,
+                    common.verbosity(),
                     common.threads,
                 )
             })

@@ -29,8 +29,11 @@ pub struct Common {
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
     /// No progress lines on stderr.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "verbose")]
     pub quiet: bool,
+    /// Every check's full line (each stop test with its value) above the live progress lines.
+    #[arg(long)]
+    pub verbose: bool,
     /// Configuration file (TOML, as `host config --default` prints or a packing's
     /// config.toml); flags given on the command line override it.
     #[arg(long)]
@@ -103,13 +106,23 @@ impl Common {
         Ok(c)
     }
 
+    /// How much progress `--quiet` and `--verbose` ask for.
+    pub fn verbosity(&self) -> crate::protocol::progress::Verbosity {
+        use crate::protocol::progress::Verbosity;
+        match (self.quiet, self.verbose) {
+            (true, _) => Verbosity::Quiet,
+            (_, true) => Verbosity::Verbose,
+            _ => Verbosity::Normal,
+        }
+    }
+
     /// A sweep of `jobs` into `--out` with these options.
     pub fn sweep(&self, jobs: Vec<RunConfig>) -> Sweep {
         Sweep {
             jobs,
             out: self.out.clone(),
             force: self.force,
-            quiet: self.quiet,
+            progress: self.verbosity(),
             labels: Vec::new(),
             restart: self.restart,
             whole: None,
@@ -149,7 +162,14 @@ impl FromArgMatches for KeyArgs {
             .iter()
             .filter(|k| !k.flag.is_empty())
             .filter_map(|k| {
-                let v = if k.count {
+                let v = if !k.choices.is_empty() {
+                    m.get_one::<String>(k.name).and_then(|v| {
+                        k.choices
+                            .iter()
+                            .find(|c| **c == v.as_str())
+                            .map(|c| Value::Name(c))
+                    })
+                } else if k.count {
                     m.get_one::<u64>(k.name).map(|v| Value::Count(*v))
                 } else {
                     m.get_one::<f64>(k.name).map(|v| Value::Real(*v))
@@ -174,7 +194,9 @@ impl Args for KeyArgs {
                 .long(k.flag)
                 .value_name(k.name.to_uppercase())
                 .help(k.help);
-            let arg = if k.count {
+            let arg = if !k.choices.is_empty() {
+                arg.value_parser(clap::builder::PossibleValuesParser::new(k.choices))
+            } else if k.count {
                 arg.value_parser(clap::value_parser!(u64))
             } else {
                 arg.value_parser(clap::value_parser!(f64))
@@ -184,6 +206,7 @@ impl Args for KeyArgs {
                 ("d_max", _) => arg,
                 (_, Value::Real(v)) => arg.default_value(v.to_string()),
                 (_, Value::Count(n)) => arg.default_value(n.to_string()),
+                (_, Value::Name(n)) => arg.default_value(n),
             }
         }))
     }

@@ -36,7 +36,11 @@ pub(super) fn run(sweep: Sweep, threads: usize, stdout: &mut String) -> Result<(
     sweep.validate(threads)?;
     let lock = OutLock::acquire(&sweep.out)?;
     let rows = sweep.run_locked(&lock, threads)?;
-    figures(&sweep.out, None, sweep.quiet)?;
+    figures(
+        &sweep.out,
+        None,
+        sweep.progress == crate::protocol::progress::Verbosity::Quiet,
+    )?;
     print_rows(&rows, stdout);
     Ok(())
 }

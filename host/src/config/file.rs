@@ -9,13 +9,16 @@ use crate::error::{show, InputError};
 use std::path::Path;
 
 /// The tables a file may have besides the top level.
-const SECTIONS: [&str; 3] = ["physics", "numerics", "stop"];
+const SECTIONS: [&str; 4] = ["physics", "numerics", "stop", "relax"];
 
 /// Keys added after polypack first wrote records, whose default changed what a run does, with
 /// the value polypack ran with before them: a record (a file with polypack's `version` line)
 /// that lacks one means that value, not today's default.
-const BEFORE_THE_KEY: &[(&str, &str, f64)] =
-    &[("stop", "settle_drag", 0.0), ("stop", "wall_tol", 0.0)];
+const BEFORE_THE_KEY: &[(&str, &str, Value)] = &[
+    ("stop", "settle_drag", Value::Real(0.0)),
+    ("stop", "wall_tol", Value::Real(0.0)),
+    ("relax", "relax", Value::Name("damped")),
+];
 
 /// The settings of one file, and which keys it set.
 #[derive(Debug, Clone, Default)]
@@ -100,7 +103,9 @@ pub fn parse(text: &str, file: &Path) -> Result<FileSettings, InputError> {
             toml::Value::Table(_) => {
                 return Err(at(
                     line_of(text, "", name),
-                    format!("unknown section [{name}] (allowed: [physics], [numerics], [stop])"),
+                    format!(
+                    "unknown section [{name}] (allowed: [physics], [numerics], [stop], [relax])"
+                ),
                 ))
             }
             toml::Value::String(_) if name == "version" => record = true,
@@ -112,7 +117,7 @@ pub fn parse(text: &str, file: &Path) -> Result<FileSettings, InputError> {
     if record {
         for &(section, name, v) in BEFORE_THE_KEY {
             if let (false, Some(key)) = (settings.has(section, name), find(section, name)) {
-                settings.entries.push((key, Value::Real(v)));
+                settings.entries.push((key, v));
             }
         }
     }
@@ -138,6 +143,22 @@ fn entry(section: &str, name: &str, value: &toml::Value) -> Result<(&'static Key
             allowed.join(", ")
         ));
     };
+    if !key.choices.is_empty() {
+        let chosen = match value {
+            toml::Value::String(s) => key.choices.iter().find(|c| **c == s.as_str()),
+            _ => None,
+        };
+        return chosen.map(|c| (key, Value::Name(c))).ok_or_else(|| {
+            format!(
+                "`{name}` = {value} is not allowed (allowed: {})",
+                key.choices
+                    .iter()
+                    .map(|c| format!("\"{c}\""))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        });
+    }
     let v = match (key.count, value) {
         (true, toml::Value::Integer(i)) if *i >= 0 => Value::Count(*i as u64),
         (true, _) => return Err(format!("`{name}` = {value} is not a non-negative integer")),
@@ -160,6 +181,7 @@ fn toml_value(v: Value) -> String {
     match v {
         Value::Real(f) => toml::Value::Float(f).to_string(),
         Value::Count(n) => n.to_string(),
+        Value::Name(n) => toml::Value::String(n.to_string()).to_string(),
     }
 }
 
@@ -204,6 +226,7 @@ pub fn differences(old: &RunConfig, new: &RunConfig) -> Vec<String> {
     let shown = |v: Value| match v {
         Value::Real(f) => show(f),
         Value::Count(n) => n.to_string(),
+        Value::Name(n) => n.to_string(),
     };
     KEYS.iter()
         .filter_map(|k| {

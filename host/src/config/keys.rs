@@ -3,6 +3,7 @@
 //! and written), `host config --default`, the job hash and the list of differences all walk it.
 
 use crate::config::RunConfig;
+use crate::protocol::{Masses, Method};
 
 /// A key's value: floats stay floats and counts stay integers, exactly.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -11,6 +12,8 @@ pub enum Value {
     Real(f64),
     /// A non-negative integer.
     Count(u64),
+    /// One of a key's named choices.
+    Name(&'static str),
 }
 
 impl Value {
@@ -19,6 +22,10 @@ impl Value {
         match self {
             Value::Real(v) => v.to_bits(),
             Value::Count(v) => v,
+            // FNV-1a 64 of the name: a fixed value per choice, whatever the order of the list.
+            Value::Name(n) => n.bytes().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+                (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+            }),
         }
     }
 }
@@ -32,6 +39,9 @@ pub enum Role {
     Settle,
     /// Only decides when to give up: not part of the job.
     StopOnly,
+    /// The relaxation's: part of the job when it relaxes with FIRE, not part of a damped one
+    /// (whose trajectory they do not touch).
+    Relax,
 }
 
 /// One setting.
@@ -46,8 +56,10 @@ pub struct Key {
     pub flag: &'static str,
     /// What it means (the flag's help and the comment in `host config --default`).
     pub help: &'static str,
-    /// An integer key (else a real number).
+    /// An integer key (else a real number, or a choice).
     pub count: bool,
+    /// The names a choice key takes (empty for a number).
+    pub choices: &'static [&'static str],
     /// Whether it is part of the job.
     pub role: Role,
     /// Reads it from a configuration.
@@ -68,6 +80,7 @@ fn real(v: Value) -> f64 {
     match v {
         Value::Real(x) => x,
         Value::Count(n) => n as f64,
+        Value::Name(_) => f64::NAN,
     }
 }
 
@@ -76,6 +89,15 @@ fn count(v: Value) -> u64 {
         Value::Count(n) => n,
         // The file reader never hands a real to a count key.
         Value::Real(x) => x as u64,
+        Value::Name(_) => 0,
+    }
+}
+
+fn name(v: Value) -> &'static str {
+    match v {
+        Value::Name(n) => n,
+        // The readers hand a choice key only one of its names.
+        _ => "",
     }
 }
 
@@ -87,6 +109,7 @@ macro_rules! key {
             flag: $flag,
             help: $help,
             count: false,
+            choices: &[],
             role: Role::$role,
             get: |$c| Value::Real($field),
             set: |$c, v| $field = real(v),
@@ -99,9 +122,27 @@ macro_rules! key {
             flag: $flag,
             help: $help,
             count: true,
+            choices: &[],
             role: Role::$role,
             get: |$c| Value::Count($field as u64),
             set: |$c, v| $field = <$t>::try_from(count(v)).unwrap_or(<$t>::MAX),
+        }
+    };
+    ($section:literal, $name:literal, $flag:literal, choice $choices:expr, $role:ident, $help:literal, |$c:ident| $field:expr, $from:path, $to:path) => {
+        Key {
+            section: $section,
+            name: $name,
+            flag: $flag,
+            help: $help,
+            count: false,
+            choices: $choices,
+            role: Role::$role,
+            get: |$c| Value::Name($to($field)),
+            set: |$c, v| {
+                if let Some(x) = $from(name(v)) {
+                    $field = x;
+                }
+            },
         }
     };
 }
@@ -135,6 +176,14 @@ pub const KEYS: &[Key] = &[
     key!("stop", "max_steps", "max-steps", count u64, StopOnly, "Give up (exit code 1, with a checkpoint) at the last check within this many steps; raising it continues the run.", |c| c.stop.max_steps),
     key!("stop", "settle_drag", "settle-drag", real, Settle, "Once those tests pass, settle: set the background drag to this (like --drag; 0 = keep it) ...", |c| c.stop.settle_drag),
     key!("stop", "wall_tol", "wall-tol", real, Settle, "... and stop when, with the tests above, the particles' force on the top wall is within wall_tol of the load (0 = no wall test; with --settle-drag 0 too, no settle phase).", |c| c.stop.wall_tol),
+    key!("relax", "relax", "relax", choice Method::NAMES, Relax, "How a packing ends: fire (compact until the wall carries the load, then FIRE relaxation at constant stress) or damped (the dashpot compaction and settle phase, with the stop tests above).", |c| c.relax.method, Method::from_name, Method::name),
+    key!("relax", "approach_speed", "approach-speed", real, Relax, "fire: the top wall's speed cap until it first carries half the load (the approach through the gas), m/s (0 = --wall-speed-cap throughout).", |c| c.relax.approach_speed),
+    key!("relax", "trigger_wall", "trigger-wall", real, Relax, "fire: the compaction ends when the particles' force on the top wall is within trigger_wall of the load ...", |c| c.relax.trigger_wall),
+    key!("relax", "trigger_phi", "trigger-phi", real, Relax, "... and |d phi| between checks < trigger_phi ...", |c| c.relax.trigger_phi),
+    key!("relax", "trigger_ke", "trigger-ke", real, Relax, "... and KE < trigger_ke * sigma * V.", |c| c.relax.trigger_ke),
+    key!("relax", "fire_tol", "fire-tol", real, Relax, "fire: relaxed when every particle's net force is at most fire_tol * sigma * d_i^2 and the wall's within fire_tol of the load.", |c| c.relax.tol),
+    key!("relax", "fire_dt_max", "fire-dt-max", real, Relax, "fire: the largest time step, in units of the compaction's (capped at the scene's stability bound).", |c| c.relax.dt_max),
+    key!("relax", "fire_mass", "fire-mass", choice Masses::NAMES, Relax, "fire: the masses the relaxation moves with: own (each class its own) or equal (every class the smallest's; rest points do not depend on masses).", |c| c.relax.masses, Masses::from_name, Masses::name),
 ];
 
 /// The key `section.name`.

@@ -4,7 +4,7 @@
 
 use crate::config::keys::{Role, KEYS};
 use crate::io::checkpoint::JobId;
-use crate::protocol::StopCriterion;
+use crate::protocol::{Method, RelaxSettings, StopCriterion};
 use crate::setup::packing::Numerics;
 use crate::setup::physics::Physics;
 
@@ -23,6 +23,8 @@ pub struct RunConfig {
     pub numerics: Numerics,
     /// Stop criterion.
     pub stop: StopCriterion,
+    /// How the packing ends.
+    pub relax: RelaxSettings,
     /// LAMMPS data file of the initial state (`--init`), instead of the random gas.
     pub init: Option<std::path::PathBuf>,
     /// FNV-1a of that file's bytes, 52 bits (0 = no file): the configuration records which
@@ -40,6 +42,7 @@ impl Default for RunConfig {
             physics: Physics::default(),
             numerics: Numerics::default(),
             stop: StopCriterion::default(),
+            relax: RelaxSettings::default(),
             init: None,
             init_fnv: 0,
         }
@@ -96,21 +99,26 @@ impl RunConfig {
 
     /// The job this configuration describes: hashes of every input that can change its
     /// trajectory. `--max-steps` only decides when to give up, so it is left out: raising it
-    /// continues the same job.
+    /// continues the same job. The `[relax]` keys are part of a FIRE job only (a damped job's
+    /// hash is the one it had before they existed), and a FIRE job shares its compaction with
+    /// no other job: its compaction ends at its own trigger.
     pub fn identity(&self) -> JobId {
+        let fire = self.relax.method == Method::Fire;
         let mut h = Fields::default();
         let mut compaction = None;
         for key in KEYS {
             match key.role {
                 Role::StopOnly => continue,
+                Role::Relax if !fire => continue,
                 Role::Settle if compaction.is_none() => compaction = Some(h.finish()),
                 _ => {}
             }
             h.add(key.name, (key.get)(self).bits());
         }
+        let job = h.finish();
         JobId {
-            job: h.finish(),
-            compaction: compaction.unwrap_or_else(|| h.finish()),
+            job,
+            compaction: if fire { job } else { compaction.unwrap_or(job) },
         }
     }
 
@@ -164,14 +172,11 @@ mod tests {
     use super::*;
 
     /// Raising `max_steps` keeps the job; every input that changes the trajectory changes
-    /// it; the settle settings change the job but not the compaction.
+    /// it. Under the damped method the settle settings change the job but not the compaction,
+    /// and the `[relax]` keys change nothing (its hash is the one it had before they existed);
+    /// under FIRE they change the job, and the compaction is the job's own.
     #[test]
     fn the_job_hash_leaves_out_only_the_step_limit() {
-        let base = RunConfig::default();
-        let id = base.identity();
-        let mut c = base.clone();
-        c.stop.max_steps += 1;
-        assert_eq!(c.identity(), id);
         type Change = (&'static str, fn(&mut RunConfig));
         let changes: Vec<Change> = vec![
             ("alpha", |c| c.alpha = 2.0),
@@ -198,21 +203,54 @@ mod tests {
             ("pc_tol", |c| c.stop.pc_tol /= 2.0),
             ("window", |c| c.stop.window += 1),
         ];
-        for (name, change) in changes {
+        let relax: Vec<Change> = vec![
+            ("approach_speed", |c| c.relax.approach_speed = 10.0),
+            ("trigger_wall", |c| c.relax.trigger_wall /= 2.0),
+            ("trigger_phi", |c| c.relax.trigger_phi /= 2.0),
+            ("trigger_ke", |c| c.relax.trigger_ke /= 2.0),
+            ("fire_tol", |c| c.relax.tol /= 2.0),
+            ("fire_dt_max", |c| c.relax.dt_max /= 2.0),
+            ("fire_mass", |c| {
+                c.relax.masses = crate::protocol::Masses::Equal
+            }),
+        ];
+        let settle: Vec<Change> = vec![
+            ("settle_drag", |c| c.stop.settle_drag = 0.0),
+            ("wall_tol", |c| c.stop.wall_tol = 0.0),
+        ];
+        for method in [Method::Damped, Method::Fire] {
+            let mut base = RunConfig::default();
+            base.relax.method = method;
+            let id = base.identity();
             let mut c = base.clone();
-            change(&mut c);
-            let other = c.identity();
-            assert_ne!(other.job, id.job, "{name}");
-            assert_ne!(other.compaction, id.compaction, "{name}");
+            c.stop.max_steps += 1;
+            assert_eq!(c.identity(), id);
+            let changed = |change: &fn(&mut RunConfig)| {
+                let mut c = base.clone();
+                change(&mut c);
+                c.identity()
+            };
+            for (name, change) in &changes {
+                let other = changed(change);
+                assert_ne!(other.job, id.job, "{name}");
+                assert_ne!(other.compaction, id.compaction, "{name}");
+            }
+            for (name, change) in &settle {
+                let other = changed(change);
+                assert_ne!(other.job, id.job, "{name}");
+                assert_eq!(
+                    other.compaction == id.compaction,
+                    method == Method::Damped,
+                    "{name}"
+                );
+            }
+            for (name, change) in &relax {
+                let other = changed(change);
+                assert_eq!(other == id, method == Method::Damped, "{name}");
+            }
         }
-        for change in [
-            |c: &mut RunConfig| c.stop.settle_drag = 0.0,
-            |c: &mut RunConfig| c.stop.wall_tol = 0.0,
-        ] {
-            let mut c = base.clone();
-            change(&mut c);
-            assert_ne!(c.identity().job, id.job);
-            assert_eq!(c.identity().compaction, id.compaction);
-        }
+        let (mut damped, fire) = (RunConfig::default(), RunConfig::default());
+        damped.relax.method = Method::Damped;
+        assert_ne!(damped.identity().job, fire.identity().job);
     }
 }

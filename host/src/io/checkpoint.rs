@@ -1,10 +1,12 @@
 //! Checkpoints: a packing's dynamic state and its stop criterion's memory, tied to the job
 //! that wrote them.
 //!
-//! Layout (little-endian): the magic `PPCK0003`, the job hash and the compaction hash of the
+//! Layout (little-endian): the magic `PPCK0004`, the job hash and the compaction hash of the
 //! writer ([`JobId`]), the payload length and the FNV-1a 64 checksum of the payload, then the
-//! payload: steps, particle count, wall height and speed, calm checks, previous Φ, phase,
-//! positions and velocities (raw fixed-point bits), and the previous contact numbers. Every
+//! payload: steps, particle count, wall height and speed, calm checks, previous Φ, phase, the
+//! step the phase began at, the FIRE state (time-step scale, α, positive iterations,
+//! iterations), positions and velocities (raw fixed-point bits), and the previous contact
+//! numbers. `PPCK0003` (no phase start, no FIRE state; phases 0 and 1 only) is still read. Every
 //! length is checked against the file size before anything is allocated, so a forged file
 //! is an error, never a panic or an abort.
 
@@ -14,13 +16,17 @@ use polypack_core::{Length, Speed};
 use std::fmt;
 
 /// The format written now.
-const MAGIC: &[u8; 8] = b"PPCK0003";
+const MAGIC: &[u8; 8] = b"PPCK0004";
+/// The previous format, still read: without the phase start and the FIRE state.
+const MAGIC_3: &[u8; 8] = b"PPCK0003";
 /// The prefix every polypack checkpoint starts with; the last four bytes are the version.
 const MAGIC_PREFIX: &[u8; 4] = b"PPCK";
 /// Bytes before the payload: magic, two hashes, length, checksum.
 const HEADER: usize = 8 + 4 * 8;
 /// Fixed payload words before the per-particle arrays.
-const WORDS: usize = 7;
+const WORDS: usize = 12;
+/// The same in the previous format.
+const WORDS_3: usize = 7;
 
 /// Why a checkpoint was refused.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -124,7 +130,12 @@ pub fn encode(p: &Packing, w: &Watch, id: JobId) -> Vec<u8> {
         p.sim.wall.vz.to_bits() as u64,
         u64::from(w.calm),
         w.prev_phi.to_bits(),
-        u64::from(w.phase == Phase::Settle),
+        w.phase.code(),
+        w.since,
+        w.fire.scale,
+        u64::from(w.fire.alpha),
+        u64::from(w.fire.positive),
+        w.fire.iterations,
     ] {
         payload.extend_from_slice(&x.to_le_bytes());
     }
@@ -191,7 +202,8 @@ pub fn decode(bytes: &[u8], particles: usize) -> Result<Checkpoint, CheckpointEr
     if &magic[..4] != MAGIC_PREFIX {
         return Err(CheckpointError::NotACheckpoint);
     }
-    if magic != MAGIC {
+    let current = magic == MAGIC;
+    if !current && magic != MAGIC_3 {
         return Err(CheckpointError::OldFormat(
             String::from_utf8_lossy(&magic[4..]).into_owned(),
         ));
@@ -228,7 +240,8 @@ pub fn decode(bytes: &[u8], particles: usize) -> Result<Checkpoint, CheckpointEr
         )));
     }
     // Both vector arrays and the counts' length word must fit in what is left.
-    let need = (n as u128) * 48 + 8 * (WORDS as u128 - 2) + 8;
+    let words = if current { WORDS } else { WORDS_3 };
+    let need = (n as u128) * 48 + 8 * (words as u128 - 2) + 8;
     if need > (payload.len() - r.at) as u128 {
         return Err(CheckpointError::Field(format!(
             "{n} particles do not fit in {} bytes",
@@ -245,14 +258,36 @@ pub fn decode(bytes: &[u8], particles: usize) -> Result<Checkpoint, CheckpointEr
             "the previous packing fraction is {prev_phi}"
         )));
     }
-    let phase = match r.u64()? {
-        0 => Phase::Compaction,
-        1 => Phase::Settle,
-        other => {
+    let code = r.u64()?;
+    let phase = Phase::from_code(code)
+        .filter(|p| current || matches!(p, Phase::Compaction | Phase::Settle))
+        .ok_or_else(|| {
+            CheckpointError::Field(format!("phase {code} is not one polypack writes"))
+        })?;
+    let (since, fire) = if current {
+        let since = r.u64()?;
+        let scale = r.u64()?;
+        let field = |what: &str, v: u64| {
+            u32::try_from(v)
+                .map_err(|_| CheckpointError::Field(format!("the FIRE {what} exceeds 2^32")))
+        };
+        let alpha = field("alpha", r.u64()?)?;
+        let positive = field("positive-power count", r.u64()?)?;
+        let iterations = r.u64()?;
+        if since > steps {
             return Err(CheckpointError::Field(format!(
-                "phase {other} is not 0 or 1"
-            )))
+                "the phase began at step {since}, after the checkpoint's step {steps}"
+            )));
         }
+        let fire = polypack_core::Fire {
+            scale,
+            alpha,
+            positive,
+            iterations,
+        };
+        (since, fire)
+    } else {
+        (0, polypack_core::Fire::default())
     };
     let positions = r.vectors(particles)?;
     let velocities = r.vectors(particles)?;
@@ -283,6 +318,8 @@ pub fn decode(bytes: &[u8], particles: usize) -> Result<Checkpoint, CheckpointEr
             prev_phi,
             prev_counts,
             phase,
+            since,
+            fire,
         },
     })
 }
@@ -350,6 +387,13 @@ mod tests {
             prev_phi: 0.5,
             prev_counts: vec![4; 40],
             phase,
+            since: 0,
+            fire: polypack_core::Fire {
+                scale: 3 << 31,
+                alpha: 12345,
+                positive: 7,
+                iterations: 99,
+            },
         }
     }
 
@@ -358,7 +402,10 @@ mod tests {
     fn a_checkpoint_round_trips_and_names_its_job() {
         let mut p = packing();
         p.sim.steps = 1234;
-        let w = watch(Phase::Settle);
+        let w = Watch {
+            since: 1000,
+            ..watch(Phase::Settle)
+        };
         let bytes = encode(&p, &w, ID);
         let mut q = packing();
         assert_eq!(restore(&mut q, &bytes, ID), Ok(w.clone()));
@@ -375,6 +422,74 @@ mod tests {
         ));
         let compacting = encode(&p, &watch(Phase::Compaction), ID);
         assert!(restore(&mut packing(), &compacting, other).is_ok());
+        // Every phase and the FIRE state come back.
+        for phase in [Phase::Relax, Phase::Verify, Phase::Relaxed] {
+            let w = Watch {
+                since: 1234,
+                ..watch(phase)
+            };
+            assert_eq!(restore(&mut packing(), &encode(&p, &w, ID), ID), Ok(w));
+        }
+    }
+
+    /// A checkpoint of the previous format (no phase start, no FIRE state) is still read,
+    /// as a compaction or settle phase; a FIRE phase in it is refused.
+    #[test]
+    fn the_previous_format_is_read() {
+        let p = packing();
+        let w = watch(Phase::Settle);
+        let mut payload = Vec::new();
+        for x in [
+            0u64,
+            40,
+            p.sim.wall.z.to_bits() as u64,
+            0,
+            3,
+            0.5f64.to_bits(),
+            1,
+        ] {
+            payload.extend_from_slice(&x.to_le_bytes());
+        }
+        for x in p.sim.positions.iter().chain(&p.sim.positions) {
+            for c in x {
+                let bits = if payload.len() < 8 * WORDS_3 + 24 * 40 {
+                    c.to_bits()
+                } else {
+                    0
+                };
+                payload.extend_from_slice(&bits.to_le_bytes());
+            }
+        }
+        payload.extend_from_slice(&40u64.to_le_bytes());
+        payload.extend(std::iter::repeat_n([4u8, 0], 40).flatten());
+        let old = |payload: &[u8]| {
+            let mut b = MAGIC_3.to_vec();
+            for x in [ID.job, ID.compaction, payload.len() as u64, fnv1a(payload)] {
+                b.extend_from_slice(&x.to_le_bytes());
+            }
+            b.extend_from_slice(payload);
+            b
+        };
+        let c = decode(&old(&payload), 40).expect("previous format");
+        assert_eq!(c.watch.phase, Phase::Settle);
+        assert_eq!(
+            (c.watch.calm, c.watch.prev_counts.clone()),
+            (w.calm, w.prev_counts)
+        );
+        assert_eq!(c.watch.fire, polypack_core::Fire::default());
+        assert_eq!(
+            c.positions,
+            p.sim
+                .positions
+                .iter()
+                .map(|x| x.map(|c| c.to_bits()))
+                .collect::<Vec<_>>()
+        );
+        payload[48..56].copy_from_slice(&2u64.to_le_bytes());
+        assert!(matches!(
+            decode(&old(&payload), 40),
+            Err(CheckpointError::Field(_))
+        ));
     }
 
     /// Every single flipped byte, every truncation and a forged length are refused with an

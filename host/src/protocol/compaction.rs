@@ -8,83 +8,13 @@
 //! A background drag switched on for the last stretch damps that mode without moving the rest
 //! points, and the wall-balance test makes sure it is gone.
 
+use crate::protocol::hooks::Hooks;
+use crate::protocol::report::{Detail, Progress};
 use crate::protocol::stop::{Phase, StopCriterion, Watch};
+use crate::protocol::{Method, RelaxSettings};
 use crate::setup::packing::Packing;
 use std::fmt;
 use std::time::Instant;
-
-/// One progress report.
-#[derive(Debug, Clone, Copy)]
-pub struct Progress {
-    /// Size ratio.
-    pub alpha: f64,
-    /// Placement seed (a sweep over seeds runs several packings of one α at once).
-    pub seed: u64,
-    /// Steps so far.
-    pub step: u64,
-    /// Packing fraction.
-    pub phi: f64,
-    /// `KE / (σzz V)`.
-    pub ke_ratio: f64,
-    /// Contact-number changes since the previous check.
-    pub changes: u64,
-    /// Total-variation distance of P_c from the previous check.
-    pub pc_shift: f64,
-    /// |ΔΦ| since the previous check.
-    pub phi_change: f64,
-    /// Elastic force on the top wall over the load.
-    pub wall_balance: f64,
-    /// The protocol phase.
-    pub phase: Phase,
-    /// Which of the four tests passed at this check: KE, ΔΦ, contact network, wall balance
-    /// (always passed when it is not tested).
-    pub passed: [bool; 4],
-    /// Whether the wall balance is tested at this check (in the settle phase, with a wall
-    /// test).
-    pub wall_tested: bool,
-    /// Passing checks in a row, and how many are needed.
-    pub calm: (u32, u32),
-    /// Steps per second of this run.
-    pub rate: f64,
-    /// Threads the packing steps on now (a sweep's last packings take those of finished ones).
-    pub threads: usize,
-    /// Seconds until `max_steps` at this rate (an upper bound of the time left).
-    pub eta_bound: f64,
-}
-
-impl fmt::Display for Progress {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        // A mark per stop test, so a user sees which one is still holding the run.
-        let mark = |ok: bool| if ok { "ok" } else { "no" };
-        write!(
-            f,
-            "alpha {} seed {} {} step {} phi {:.5} KE/(sigma V) {:.2e} [{}] dphi {:.1e} [{}] contact changes {} P_c shift {:.1e} [{}] wall/load {:.4} [{}] calm {}/{} {:.0} steps/s on {} thread{} ETA <= {:.0} s",
-            self.alpha,
-            self.seed,
-            match self.phase {
-                Phase::Compaction => "compacting",
-                Phase::Settle => "settling",
-            },
-            self.step,
-            self.phi,
-            self.ke_ratio,
-            mark(self.passed[0]),
-            self.phi_change,
-            mark(self.passed[1]),
-            self.changes,
-            self.pc_shift,
-            mark(self.passed[2]),
-            self.wall_balance,
-            if self.wall_tested { mark(self.passed[3]) } else { "-" },
-            self.calm.0,
-            self.calm.1,
-            self.rate,
-            self.threads,
-            if self.threads == 1 { "" } else { "s" },
-            self.eta_bound
-        )
-    }
-}
 
 /// Why a compaction did not finish.
 #[derive(Debug)]
@@ -177,9 +107,9 @@ pub fn ke_ratio(p: &Packing) -> f64 {
     (ke + kw) / p.stress_volume()
 }
 
-/// Compacts until `stop` holds. `checkpoint` is called every `checkpoint_every` checks, when
-/// the run gives up at `stop.max_steps` and when `interrupted` says so at a check; `progress`
-/// at every check.
+/// Compacts until `stop` holds, or, with a `trigger` (the FIRE method), until the top wall
+/// carries about the load and Φ has plateaued: the relaxation then starts from rest
+/// ([`Phase::Relax`]). `hooks` are called as [`Hooks`] says.
 ///
 /// A run steps in whole check intervals only, and gives up at the last check that does not
 /// pass `max_steps`: where a run stops never changes where its checks fall, so a run resumed
@@ -187,22 +117,25 @@ pub fn ke_ratio(p: &Packing) -> f64 {
 pub fn compact(
     p: &mut Packing,
     stop: &StopCriterion,
+    trigger: Option<&RelaxSettings>,
     watch: &mut Watch,
-    checkpoint_every: u64,
-    checkpoint: &mut dyn FnMut(&Packing, &Watch) -> std::io::Result<()>,
-    progress: &mut dyn FnMut(&Progress),
-    interrupted: &dyn Fn() -> bool,
+    hooks: &mut Hooks<'_>,
 ) -> Result<(), RunError> {
     let start = Instant::now();
     let start_step = p.sim.steps;
     let mut checks = 0u64;
     // Contact changes at the latest check (the watch already holds its counts).
     let mut last_changes = 0u64;
-    if watch.finished(stop) {
+    let method = if trigger.is_some() {
+        Method::Fire
+    } else {
+        Method::Damped
+    };
+    if watch.finished(stop, method) || watch.phase != Phase::Compaction && trigger.is_some() {
         // Restored from the checkpoint of a finished packing: it is finished, not one check on.
         return Ok(());
     }
-    if watch.calm >= stop.window {
+    if watch.calm >= stop.window && trigger.is_none() {
         // Compacted under a protocol without a settle phase: settle now, as a run of this
         // protocol would have from here.
         start_settling(p, stop, watch)?;
@@ -210,10 +143,17 @@ pub fn compact(
         // Restored in the middle of settling: the drag is not part of the checkpoint.
         settle_drag(p, stop)?;
     }
+    // The approach's speed cap holds until the wall first carries half the load.
+    let approach = trigger.map_or(0.0, |t| t.approach_speed) > 0.0;
+    let cruise_cap = p.spec.wall_speed_cap;
+    if approach && watch.since == 0 {
+        let cap = p.reduced_speed(trigger.map_or(0.0, |t| t.approach_speed));
+        p.set_wall_speed_cap(cap).map_err(|e| scene(p, e))?;
+    }
     loop {
         let step = p.sim.steps;
         if step.saturating_add(stop.check_every) > stop.max_steps {
-            checkpoint(p, watch).map_err(RunError::Io)?;
+            (hooks.checkpoint)(p, watch).map_err(RunError::Io)?;
             return Err(RunError::NotConverged {
                 steps: step,
                 phi: p.phi(),
@@ -251,38 +191,96 @@ pub fn compact(
         watch.prev_counts = counts;
         checks += 1;
         let elapsed = start.elapsed().as_secs_f64().max(1e-9);
-        let rate = (p.sim.steps - start_step) as f64 / elapsed;
-        progress(&Progress {
+        let triggered = trigger.is_some_and(|t| {
+            (wall_balance - 1.0).abs() <= t.trigger_wall
+                && phi_change < t.trigger_phi
+                && ke < t.trigger_ke
+        });
+        (hooks.progress)(&Progress {
             alpha: p.alpha,
             seed: p.seed,
             step: p.sim.steps,
+            phase: watch.phase,
+            approach: watch.since == 0 && wall_balance < APPROACH_END,
             phi,
             ke_ratio: ke,
-            changes: ch,
-            pc_shift,
-            phi_change,
-            wall_balance,
-            phase: watch.phase,
-            passed,
-            wall_tested,
-            calm: (watch.calm, stop.window),
-            rate,
+            fraction: stage_fraction(trigger, stop, watch, phi, phi_change, wall_balance),
+            detail: Detail::Dynamic {
+                changes: ch,
+                pc_shift,
+                phi_change,
+                wall_balance,
+                passed,
+                wall_tested,
+                calm: (watch.calm, stop.window),
+            },
+            rate: (p.sim.steps - start_step) as f64 / elapsed,
             threads: p.sim.threads(),
-            eta_bound: stop.max_steps.saturating_sub(p.sim.steps) as f64 / rate.max(1e-9),
         });
-        if watch.finished(stop) {
+        if triggered {
+            start_relaxing(p, watch);
             return Ok(());
         }
-        if watch.calm >= stop.window {
+        if watch.since == 0 && wall_balance >= APPROACH_END {
+            watch.since = p.sim.steps;
+            if approach {
+                p.set_wall_speed_cap(cruise_cap).map_err(|e| scene(p, e))?;
+            }
+        }
+        if watch.finished(stop, method) {
+            return Ok(());
+        }
+        if watch.calm >= stop.window && trigger.is_none() {
             start_settling(p, stop, watch)?;
         }
-        if interrupted() {
-            checkpoint(p, watch).map_err(RunError::Io)?;
-            return Err(RunError::Interrupted { steps: p.sim.steps });
+        hooks.at_check(p, watch, checks)?;
+    }
+}
+
+/// The approach through the gas ends at the first check at which the top wall carries this
+/// fraction of the load (the gas pushed ahead of it carries up to ~0.15 of it on the way).
+pub const APPROACH_END: f64 = 0.5;
+
+/// A scene the core refuses mid-run, as a run error.
+fn scene(p: &Packing, e: polypack_core::Error) -> RunError {
+    RunError::Core {
+        step: p.sim.steps,
+        error: e.into(),
+    }
+}
+
+/// The relaxation starts from rest, at the step the compaction ended.
+fn start_relaxing(p: &mut Packing, watch: &mut Watch) {
+    for v in &mut p.sim.velocities {
+        *v = [polypack_core::Speed::ZERO; 3];
+    }
+    p.sim.wall.vz = polypack_core::Speed::ZERO;
+    watch.phase = Phase::Relax;
+    watch.since = p.sim.steps;
+    watch.fire = polypack_core::Fire::default();
+}
+
+/// How far a dynamic stage is: the approach by Φ against a typical jammed 0.64; the FIRE
+/// method's compaction by the wall balance and, on a log scale, ΔΦ against the trigger; the
+/// damped method's by its calm checks.
+fn stage_fraction(
+    trigger: Option<&RelaxSettings>,
+    stop: &StopCriterion,
+    watch: &Watch,
+    phi: f64,
+    phi_change: f64,
+    wall_balance: f64,
+) -> f64 {
+    if watch.since == 0 && wall_balance < APPROACH_END && watch.phase == Phase::Compaction {
+        return (phi / 0.64).clamp(0.0, 1.0);
+    }
+    match trigger {
+        Some(t) => {
+            let plateau = ((1e-2 / phi_change.max(1e-300)).ln() / (1e-2 / t.trigger_phi).ln())
+                .clamp(0.0, 1.0);
+            0.5 * wall_balance.clamp(0.0, 1.0) + 0.5 * plateau
         }
-        if checkpoint_every > 0 && checks.is_multiple_of(checkpoint_every) {
-            checkpoint(p, watch).map_err(RunError::Io)?;
-        }
+        None => f64::from(watch.calm) / f64::from(stop.window.max(1)),
     }
 }
 
@@ -335,12 +333,12 @@ mod tests {
             calm: settles.window,
             ..Watch::default()
         };
-        assert!(w.finished(&stops));
-        assert!(!w.finished(&settles));
+        assert!(w.finished(&stops, Method::Damped));
+        assert!(!w.finished(&settles, Method::Damped));
         w.phase = Phase::Settle;
-        assert!(w.finished(&settles));
+        assert!(w.finished(&settles, Method::Damped));
         w.calm -= 1;
-        assert!(!w.finished(&settles) && !w.finished(&stops));
+        assert!(!w.finished(&settles, Method::Damped) && !w.finished(&stops, Method::Damped));
     }
 
     /// The settle flags refuse what they cannot mean, naming the flag.

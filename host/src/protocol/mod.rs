@@ -1,10 +1,19 @@
-//! The compaction protocol: when a packing counts as finished, the loop that steps it there
-//! with checkpoints, its progress lines, and the signals that stop it cleanly.
+//! The protocol: the compaction and how a packing ends (FIRE relaxation or the damped settle
+//! phase), when it counts as finished, the loops that step it there with checkpoints, its
+//! progress lines, and the signals that stop it cleanly.
 
 pub mod compaction;
+pub mod hooks;
 pub mod interrupt;
-pub(crate) mod progress;
+pub mod progress;
+pub mod relax_settings;
+pub mod relaxation;
+pub mod report;
 pub mod stop;
 
-pub use compaction::{compact, Progress, RunError};
+pub use compaction::{compact, RunError};
+pub use hooks::Hooks;
+pub use relax_settings::{Masses, Method, RelaxSettings};
+pub use relaxation::pack;
+pub use report::{Detail, Progress};
 pub use stop::{Phase, StopCriterion, Watch};

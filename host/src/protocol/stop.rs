@@ -106,6 +106,50 @@ pub enum Phase {
     Compaction,
     /// With the settle drag on, until the wall balance passes as well.
     Settle,
+    /// FIRE relaxation at constant stress, until every body is within its force limit.
+    Relax,
+    /// The restart test of a relaxed packing: from zero velocities, FIRE steps on for a
+    /// check interval, and the packing must still be relaxed at its end.
+    Verify,
+    /// Relaxed, and the restart test passed: finished.
+    Relaxed,
+}
+
+impl Phase {
+    /// The phase's number in a checkpoint.
+    pub fn code(self) -> u64 {
+        match self {
+            Phase::Compaction => 0,
+            Phase::Settle => 1,
+            Phase::Relax => 2,
+            Phase::Verify => 3,
+            Phase::Relaxed => 4,
+        }
+    }
+
+    /// The phase of a checkpoint's number.
+    pub fn from_code(code: u64) -> Option<Phase> {
+        [
+            Phase::Compaction,
+            Phase::Settle,
+            Phase::Relax,
+            Phase::Verify,
+            Phase::Relaxed,
+        ]
+        .into_iter()
+        .find(|p| p.code() == code)
+    }
+
+    /// How a person calls the stage.
+    pub fn stage(self) -> &'static str {
+        match self {
+            Phase::Compaction => "compaction",
+            Phase::Settle => "settling",
+            Phase::Relax => "relaxation",
+            Phase::Verify => "restart test",
+            Phase::Relaxed => "relaxed",
+        }
+    }
 }
 
 /// The stop criterion's memory, saved in checkpoints so a resume decides exactly as an
@@ -120,12 +164,22 @@ pub struct Watch {
     pub prev_counts: Vec<u16>,
     /// The protocol phase.
     pub phase: Phase,
+    /// The step at which the phase began (the restart test ends a check interval after it).
+    pub since: u64,
+    /// The FIRE relaxation's state (its start value outside the relaxation).
+    pub fire: polypack_core::Fire,
 }
 
 impl Watch {
-    /// Whether the packing is finished under `stop`. A packing that finished the compaction
-    /// under a protocol without a settle phase is not, if `stop` has one: it goes on to settle.
-    pub fn finished(&self, stop: &StopCriterion) -> bool {
-        self.calm >= stop.window && (self.phase == Phase::Settle || !stop.settles())
+    /// Whether the packing is finished under `stop` and `method`. Under the damped method a
+    /// packing that finished the compaction under a protocol without a settle phase is not,
+    /// if `stop` has one: it goes on to settle.
+    pub fn finished(&self, stop: &StopCriterion, method: crate::protocol::Method) -> bool {
+        match method {
+            crate::protocol::Method::Fire => self.phase == Phase::Relaxed,
+            crate::protocol::Method::Damped => {
+                self.calm >= stop.window && (self.phase == Phase::Settle || !stop.settles())
+            }
+        }
     }
 }

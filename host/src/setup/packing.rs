@@ -71,7 +71,12 @@ pub struct SpecValues {
 impl SpecValues {
     /// The core model of these values.
     pub fn model(&self) -> Result<Model, polypack_core::Error> {
-        Model::new(&ModelSpec {
+        Model::new(&self.model_spec())
+    }
+
+    /// These values as the core's spec.
+    pub fn model_spec(&self) -> ModelSpec<'_> {
+        ModelSpec {
             radii: &self.radii,
             masses: &self.masses,
             box_x: self.side,
@@ -85,7 +90,7 @@ impl SpecValues {
             wall_load: self.wall_load,
             wall_speed_cap: self.wall_speed_cap,
             gravity_kick: self.gravity_kick,
-        })
+        }
     }
 }
 
@@ -118,6 +123,68 @@ impl Packing {
         self.spec.drag = Ratio::saturating_from_num(drag / self.reduced.contact_time());
         self.sim.model = self.spec.model()?;
         Ok(())
+    }
+
+    /// A speed of `si` m/s in reduced units (saturated at the format's range).
+    pub fn reduced_speed(&self, si: f64) -> polypack_core::Speed {
+        polypack_core::Speed::saturating_from_num(si * self.reduced.time / self.reduced.d_min)
+    }
+
+    /// Caps the top wall's speed at `cap` (reduced; 0 = no cap) from the next step on.
+    pub fn set_wall_speed_cap(
+        &mut self,
+        cap: polypack_core::Speed,
+    ) -> Result<(), polypack_core::Error> {
+        self.spec.wall_speed_cap = cap;
+        self.sim.model = self.spec.model()?;
+        Ok(())
+    }
+
+    /// Switches to the relaxation's model (no dashpot, no drag, no wall speed cap) and returns
+    /// its FIRE tables: force limits `tol · σzz · d_i²` per class and `tol` times the load for
+    /// the wall; the time step ceiling `dt_max` times the compaction's, capped at the scene's
+    /// stability bound with the masses the relaxation moves with.
+    pub fn start_relaxation(
+        &mut self,
+        relax: &crate::protocol::RelaxSettings,
+    ) -> Result<polypack_core::FireModel, polypack_core::Error> {
+        self.spec.damping = Ratio::ZERO;
+        self.spec.damping_ratio_cap = Ratio::ZERO;
+        self.spec.drag = Ratio::ZERO;
+        self.spec.wall_speed_cap = polypack_core::Speed::ZERO;
+        self.sim.model = self.spec.model()?;
+        let masses: Vec<Ratio> = match relax.masses {
+            crate::protocol::Masses::Own => Vec::new(),
+            crate::protocol::Masses::Equal => vec![Ratio::ONE; self.spec.radii.len()],
+        };
+        let moving = SpecValues {
+            masses: if masses.is_empty() {
+                self.spec.masses.clone()
+            } else {
+                masses.clone()
+            },
+            ..self.spec.clone()
+        };
+        let bound = polypack_core::model::stable_dt_bound(&moving.model_spec())?;
+        let ceiling = (bound.to_num::<f64>() / self.spec.dt.to_num::<f64>()).min(relax.dt_max);
+        let limits: Vec<Force> = (0..self.spec.radii.len())
+            .map(|c| {
+                Force::saturating_from_num(
+                    relax.tol * self.reduced.stress * self.diameter(c).powi(2),
+                )
+            })
+            .collect();
+        polypack_core::FireModel::new(
+            &self.sim.model,
+            &polypack_core::FireSpec {
+                dt_max: Ratio::saturating_from_num(ceiling.max(1.0)),
+                masses: &masses,
+                force_limits: &limits,
+                wall_limit: Force::saturating_from_num(
+                    relax.tol * self.spec.wall_load.to_num::<f64>(),
+                ),
+            },
+        )
     }
 
     /// `σ V` with `V` the current cell volume (reduced energy units).

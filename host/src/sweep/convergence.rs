@@ -179,7 +179,7 @@ pub fn run(
     base: &RunConfig,
     out: PathBuf,
     force: bool,
-    quiet: bool,
+    progress: crate::protocol::progress::Verbosity,
     threads: usize,
 ) -> Result<String, Error> {
     let rungs = ladder(base);
@@ -188,7 +188,7 @@ pub fn run(
         labels: rungs.iter().map(Rung::label).collect(),
         out: out.clone(),
         force,
-        quiet,
+        progress,
         restart: false,
         whole: None,
     };

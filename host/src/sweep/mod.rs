@@ -19,7 +19,7 @@ use crate::io::atomic;
 use crate::io::checkpoint::encode;
 use crate::io::out_lock::OutLock;
 use crate::protocol::progress::Reporter;
-use crate::protocol::{compact, RunError, Watch};
+use crate::protocol::{pack, Hooks, RunError, Watch};
 use crate::setup::limits::{check_memory, validate_threads};
 use crate::setup::packing::check_particles;
 use crate::sweep::record::{PackingEntry, SweepRecord};
@@ -44,8 +44,8 @@ pub struct Sweep {
     pub out: PathBuf,
     /// Refuse-to-run check of Table 1 overridden.
     pub force: bool,
-    /// No progress lines.
-    pub quiet: bool,
+    /// How much progress to show.
+    pub progress: crate::protocol::progress::Verbosity,
     /// Directory name of each job; empty: `alpha-<α>` (or `alpha-<α>-seed-<s>`).
     pub labels: Vec<String>,
     /// Discard what the packing directories hold instead of refusing another job's packing.
@@ -135,6 +135,7 @@ impl Sweep {
             j.physics.validate()?;
             j.numerics.validate()?;
             j.stop.validate()?;
+            j.relax.validate()?;
             check_particles(j.alpha, j.particles, self.force)?;
         }
         let concurrent = threads.min(self.jobs.len()).max(1);
@@ -170,7 +171,7 @@ impl Sweep {
             self.record().to_toml().as_bytes(),
         )
         .map_err(|e| Error::Run(format!("{}: {e}", self.out.display())))?;
-        let reporter = Reporter::new(self.quiet);
+        let reporter = Reporter::new(self.progress);
         let next = std::sync::atomic::AtomicUsize::new(0);
         let results: Vec<Slot> = self
             .jobs
@@ -298,17 +299,20 @@ impl Sweep {
         let mut save = |p: &crate::setup::packing::Packing, w: &Watch| {
             save_at(p, w, wall_before + start.elapsed().as_secs_f64())
         };
-        let live = reporter.packing(cfg.stop.max_steps);
+        let live = reporter.packing();
         let mut progress = |pr: &crate::protocol::Progress| live.update(pr);
-        let finished_before = watch.finished(&cfg.stop);
-        compact(
+        let finished_before = watch.finished(&cfg.stop, cfg.relax.method);
+        pack(
             &mut p,
             &cfg.stop,
+            &cfg.relax,
             &mut watch,
-            CHECKPOINT_EVERY,
-            &mut save,
-            &mut progress,
-            &crate::protocol::interrupt::requested,
+            &mut Hooks {
+                checkpoint_every: CHECKPOINT_EVERY,
+                checkpoint: &mut save,
+                progress: &mut progress,
+                interrupted: &crate::protocol::interrupt::requested,
+            },
         )
         .map_err(|e| {
             let msg = format!("alpha {} seed {}: {e}", cfg.alpha, cfg.seed);

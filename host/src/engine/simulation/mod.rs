@@ -7,6 +7,8 @@
 //! between calls and refreshed every [`SORT_EVERY`] steps; every call that steps or counts
 //! puts them into it on entry and back on exit.
 
+mod relaxation;
+
 use crate::engine::step_error::StepError;
 use crate::engine::storage_order::{permute, spatial_order, Direction, SORT_EVERY};
 use crate::engine::threaded::thread_share::ThreadShare;
@@ -16,6 +18,7 @@ use polypack_core::{
     ClassMap, ContactPartner, Length, ListState, Model, NeighborBuffers, NeighborList, PerParticle,
     Speed, State, StepReport, TopWall, Uniform, Workspace,
 };
+pub use relaxation::{RelaxOutcome, Residuals};
 use std::sync::Arc;
 
 /// All buffers of one packing.

@@ -1,0 +1,639 @@
+//! FIRE 2.0 relaxation (Bitzek et al. 2006; Guénolé et al. 2020) to a static packing, in exact
+//! integer arithmetic.
+//!
+//! The particles and the top wall are the degrees of freedom; the wall's force is its contact
+//! force minus the load, so the rest point is a packing at the applied stress. One iteration,
+//! from positions `x`, velocities `v` and the forces `F(x)`:
+//! 1. `P = Σ F·v`, `ΣF²`, `Σv²` over every particle and the wall: exact integer sums, so any
+//!    split of the particles gives the same bits.
+//! 2. `P > 0`: after [`N_DELAY`] such iterations in a row, `dt ← min(1.1 dt, dt_max)` and
+//!    `α ← 0.99 α`. `P ≤ 0`: `dt ← max(dt / 2, dt_min)` (not during the first [`N_DELAY`]
+//!    iterations), `α ← α_start`, `x ← x − dt v / 2`, `v ← 0`.
+//! 3. Semi-implicit Euler: `v ← v + dt F / m`; if `P > 0`, `v ← (1 − α) v + α |v| F / |F|`
+//!    (`|v|`, `|F|` from step 1, `|v|/|F|` by an exact integer square root); `x ← x + dt v`.
+//!
+//! `dt` and `α` live on integer ladders (`dt = dt0 · s`, `s` in Q32.32 grown by `s + s/10`
+//! and halved by a shift; `α` in Q.32 shrunk by `α · 99 / 100`), so a run is the same bits on
+//! any machine and resumes exactly from the [`Fire`] state a checkpoint keeps.
+//!
+//! The stop test is per body and exact: every particle's `|F_i|` at most its class's limit
+//! and the wall's `|F_contact − load|` at most its own, compared as integers.
+
+use crate::classes::ClassMap;
+use crate::error::{Body, Buffer, Error};
+use crate::model::{Model, MAX_CLASSES};
+use crate::pair::{norm2, separation, wrap};
+use crate::state::{State, TopWall};
+use crate::sums::SliceSums;
+use crate::units::{
+    shr_round, Force, Ratio, Speed, FORCE_FRAC, KICK_FRAC, LENGTH_FRAC, SPEED_FRAC,
+};
+
+/// Iterations with `P > 0` before `dt` may grow, and at the start before it may shrink.
+pub const N_DELAY: u32 = 20;
+/// `α` right after a start or a `P ≤ 0` iteration, Q.32 (0.25).
+pub const ALPHA_START: u32 = 1 << 30;
+/// Fractional bits of the `dt` scale and of `α`.
+const SCALE_FRAC: u32 = 32;
+/// The smallest `dt` scale, `dt_min = dt0 / 50` (Q32.32).
+const SCALE_MIN: u64 = (1 << SCALE_FRAC) / 50;
+/// Shift of `F · dt/m` (Q24.40 · Q.60) down to a speed.
+const KICK_SHIFT: u32 = FORCE_FRAC + KICK_FRAC - SPEED_FRAC;
+/// Shift of `v · dt` (Speed · Ratio) down to a length.
+const DRIFT_SHIFT: u32 = SPEED_FRAC + crate::units::RATIO_FRAC - LENGTH_FRAC;
+
+/// What a relaxation needs besides the [`Model`]: its step ceiling, the masses it moves with
+/// and its stop limits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FireSpec<'a> {
+    /// The largest `dt`, as a multiple of the model's `dt` (at least 1; FIRE's own `P ≤ 0`
+    /// test guards stability above the leapfrog bound, but the caller should keep it below).
+    pub dt_max: Ratio,
+    /// The mass each class moves with, in units of the smallest (empty: the model's own). The
+    /// rest points do not depend on the masses, only the path does.
+    pub masses: &'a [Ratio],
+    /// Per class, the largest `|F_i|` of a relaxed particle.
+    pub force_limits: &'a [Force],
+    /// The largest `|F_contact − load|` of a relaxed top wall.
+    pub wall_limit: Force,
+}
+
+/// Derived tables of a [`FireSpec`].
+#[derive(Debug, Clone)]
+pub struct FireModel {
+    /// `dt0 / m` per class, raw Q.60.
+    kick: [i64; MAX_CLASSES],
+    /// `dt0 / M_wall`, raw Q.60.
+    wall_kick: i64,
+    /// Force limits per class, raw.
+    limit: [i64; MAX_CLASSES],
+    /// Their squares.
+    limit2: [u128; MAX_CLASSES],
+    /// The wall's force limit, raw.
+    wall_limit: i64,
+    /// The largest `dt` scale, Q32.32.
+    scale_max: u64,
+}
+
+impl FireModel {
+    /// The force limit of class `c`'s particles.
+    pub fn force_limit(&self, c: usize) -> Force {
+        Force::from_bits(self.limit.get(c).copied().unwrap_or(0))
+    }
+
+    /// The top wall's force limit.
+    pub fn wall_limit(&self) -> Force {
+        Force::from_bits(self.wall_limit)
+    }
+
+    /// `dt / dt0` of a relaxation in state `fire`.
+    pub fn dt_scale(fire: &Fire) -> Ratio {
+        Ratio::from_bits(fire.scale as i64)
+    }
+
+    /// Checks `spec` against `model` (undamped, no drag: a relaxation has neither) and derives
+    /// its tables.
+    pub fn new(model: &Model, spec: &FireSpec<'_>) -> Result<FireModel, Error> {
+        let invalid = |name, allowed| Err(Error::InvalidParameter { name, allowed });
+        if model.damped() || model.drag_dt != 0 {
+            return invalid("damping", "zero in a relaxation (no dashpot and no drag)");
+        }
+        if spec.dt_max < Ratio::ONE || spec.dt_max > Ratio::from_num(1000) {
+            return invalid("fire_dt_max", "in [1, 1000] times the model's dt");
+        }
+        let classes = model.classes();
+        if spec.force_limits.len() != classes {
+            return invalid("force_limits", "one per class");
+        }
+        if !spec.masses.is_empty() && spec.masses.len() != classes {
+            return invalid("masses", "one per class, or none");
+        }
+        let mut kick = model.kick;
+        for (c, m) in spec.masses.iter().enumerate() {
+            if *m <= Ratio::ZERO {
+                return invalid("masses", "positive");
+            }
+            // dt0 / m with dt0 Q32.32 and m Q32.32: Q.60 after the shift.
+            let q = ((model.dt as i128) << KICK_FRAC) / m.to_bits() as i128;
+            kick[c] = i64::try_from(q).map_err(|_| Error::Overflow {
+                quantity: "kick factor",
+                body: Body::Scene,
+            })?;
+        }
+        let mut limit = [0i64; MAX_CLASSES];
+        let mut limit2 = [0u128; MAX_CLASSES];
+        for (c, f) in spec.force_limits.iter().enumerate() {
+            if *f < Force::ZERO {
+                return invalid("force_limits", "non-negative");
+            }
+            limit[c] = f.to_bits();
+            let b = f.to_bits().unsigned_abs() as u128;
+            limit2[c] = b * b;
+        }
+        if spec.wall_limit < Force::ZERO {
+            return invalid("wall_limit", "non-negative");
+        }
+        Ok(FireModel {
+            kick,
+            wall_kick: model.wall_kick,
+            limit,
+            limit2,
+            wall_limit: spec.wall_limit.to_bits(),
+            scale_max: spec.dt_max.to_bits() as u64,
+        })
+    }
+}
+
+/// The state of a relaxation besides positions and velocities; a checkpoint keeps it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Fire {
+    /// `dt / dt0`, raw Q32.32.
+    pub scale: u64,
+    /// The mixing factor `α`, raw Q.32.
+    pub alpha: u32,
+    /// Iterations with `P > 0` in a row.
+    pub positive: u32,
+    /// Iterations since the start (saturating): the start's delay is counted in them.
+    pub iterations: u64,
+}
+
+impl Default for Fire {
+    /// A fresh start: `dt = dt0`, `α = α_start`.
+    fn default() -> Self {
+        Fire {
+            scale: 1 << SCALE_FRAC,
+            alpha: ALPHA_START,
+            positive: 0,
+            iterations: 0,
+        }
+    }
+}
+
+impl Fire {
+    /// Whether `self` is a state a relaxation can be in (a checkpoint's fields are checked
+    /// with it): the scale on its ladder's range and `α` at most `α_start`.
+    pub fn is_valid(&self, fm: &FireModel) -> bool {
+        (SCALE_MIN..=fm.scale_max.max(1 << SCALE_FRAC)).contains(&self.scale)
+            && self.alpha <= ALPHA_START
+    }
+}
+
+/// The sums of step 1 over some bodies, and how many of them are over their limit. Adding
+/// two is exact, so partial sums of any split add up to the same bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FireSums {
+    /// `Σ F·v`, raw Force × raw Speed.
+    pub power: i128,
+    /// `Σ |F|²`, raw.
+    pub force2: u128,
+    /// `Σ |v|²`, raw.
+    pub speed2: u128,
+    /// Bodies whose `|F|` exceeds their limit.
+    pub over: u64,
+}
+
+impl FireSums {
+    /// `self + other`, or the overflow (a state far beyond any packing's).
+    pub fn plus(self, other: FireSums) -> Result<FireSums, Error> {
+        let of = |quantity| Error::Overflow {
+            quantity,
+            body: Body::Scene,
+        };
+        Ok(FireSums {
+            power: self
+                .power
+                .checked_add(other.power)
+                .ok_or(of("FIRE power"))?,
+            force2: self
+                .force2
+                .checked_add(other.force2)
+                .ok_or(of("FIRE force norm"))?,
+            speed2: self
+                .speed2
+                .checked_add(other.speed2)
+                .ok_or(of("FIRE speed norm"))?,
+            over: self.over + other.over,
+        })
+    }
+}
+
+fn body_sums(f: [i64; 3], v: [i64; 3], limit2: u128, body: Body) -> Result<FireSums, Error> {
+    let of = |quantity| Error::Overflow { quantity, body };
+    let (mut power, mut force2, mut speed2) = (0i128, 0u128, 0u128);
+    for k in 0..3 {
+        power = power
+            .checked_add(f[k] as i128 * v[k] as i128)
+            .ok_or(of("FIRE power"))?;
+        let fa = f[k].unsigned_abs() as u128;
+        let va = v[k].unsigned_abs() as u128;
+        // Each square is below 2^126: three of them fit.
+        force2 += fa * fa;
+        speed2 += va * va;
+    }
+    Ok(FireSums {
+        power,
+        force2,
+        speed2,
+        over: u64::from(force2 > limit2),
+    })
+}
+
+/// Step 1 over the particles `first..first + forces.len()` (their force sums and velocities).
+pub fn particle_sums<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
+    fm: &FireModel,
+    classes: &C,
+    first: usize,
+    forces: &[[i64; 3]],
+    velocities: &V,
+) -> Result<FireSums, Error> {
+    let mut sums = FireSums::default();
+    for (k, f) in forces.iter().enumerate().take(velocities.count()) {
+        let i = first + k;
+        let v = velocities.at(k).map(|s| s.to_bits());
+        let c = classes.class_of(i);
+        sums = sums.plus(body_sums(*f, v, fm.limit2[c], Body::Particle(i))?)?;
+    }
+    Ok(sums)
+}
+
+/// Step 1 for the top wall, whose net force is `wall_force` (contact force minus load, raw).
+pub fn wall_sums(fm: &FireModel, wall: &TopWall, wall_force: i64) -> Result<FireSums, Error> {
+    let limit = fm.wall_limit.unsigned_abs() as u128;
+    body_sums(
+        [0, 0, wall_force],
+        [0, 0, wall.vz.to_bits()],
+        limit * limit,
+        Body::TopWall,
+    )
+}
+
+/// What step 2 decided for this iteration's update.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FireMove {
+    /// `dt / dt0` of the Euler step, Q32.32.
+    scale: u64,
+    /// `dt / dt0` of the half step back (0: none; `v` is zeroed then).
+    back: u64,
+    /// `1 − α`, Q.32 (0 with no mixing).
+    keep: u64,
+    /// `α |v| / |F|`, raw speed per raw force, Q.64 (0 with no mixing).
+    steer: u128,
+}
+
+/// `sqrt(num / den)` in Q.32, to about 32 significant bits (0 when either is 0). The
+/// quotient keeps at least 63 bits whatever the sizes: the numerator is shifted up and the
+/// denominator down to fit, by shifts whose sum is even so the square root can undo them.
+fn ratio_sqrt(num: u128, den: u128) -> u128 {
+    if den == 0 || num == 0 {
+        return 0;
+    }
+    let mut up = num.leading_zeros();
+    let mut down = (128 - den.leading_zeros()).saturating_sub(64);
+    // num / den · 2^64 = (num << up) / (den >> down) · 2^(64 - up - down).
+    if (64 + up + down) % 2 == 1 {
+        if up > 0 {
+            up -= 1;
+        } else {
+            down += 1;
+        }
+    }
+    let q = (num << up) / (den >> down);
+    let e = 64 - up as i32 - down as i32;
+    let r = q.isqrt();
+    if e >= 0 {
+        r << (e / 2)
+    } else {
+        r >> (-e / 2)
+    }
+}
+
+/// Step 2: updates `fire` from the sums of this iteration and says how to move.
+pub fn decide(fm: &FireModel, fire: &mut Fire, sums: &FireSums) -> FireMove {
+    let old = fire.scale;
+    fire.iterations = fire.iterations.saturating_add(1);
+    if sums.power > 0 {
+        fire.positive = fire.positive.saturating_add(1);
+        if fire.positive > N_DELAY {
+            fire.scale = (fire.scale + fire.scale / 10).min(fm.scale_max);
+            fire.alpha = ((u64::from(fire.alpha) * 99) / 100) as u32;
+        }
+        let alpha = u64::from(fire.alpha);
+        let ratio = ratio_sqrt(sums.speed2, sums.force2);
+        FireMove {
+            scale: fire.scale,
+            back: 0,
+            keep: (1u64 << SCALE_FRAC) - alpha,
+            steer: ratio.saturating_mul(u128::from(alpha)),
+        }
+    } else {
+        fire.positive = 0;
+        if fire.iterations > u64::from(N_DELAY) {
+            fire.scale = (fire.scale / 2).max(SCALE_MIN);
+        }
+        fire.alpha = ALPHA_START;
+        FireMove {
+            scale: fire.scale,
+            back: old,
+            keep: 0,
+            steer: 0,
+        }
+    }
+}
+
+/// `dt0 · scale` (Q32.32 · Q32.32) as a raw Q32.32 time.
+fn dt_of(model: &Model, scale: u64) -> i64 {
+    ((model.dt as i128 * scale as i128) >> SCALE_FRAC) as i64
+}
+
+/// Step 3 for one body: the new velocity from `v`, its force `f` and its `dt0/m`.
+fn new_velocity(
+    model: &Model,
+    mv: &FireMove,
+    f: [i64; 3],
+    v: [i64; 3],
+    kick: i64,
+    body: Body,
+) -> Result<[i64; 3], Error> {
+    let of = |quantity| Error::Overflow { quantity, body };
+    let k = ((kick as i128 * mv.scale as i128) >> SCALE_FRAC) as i64;
+    let mut out = [0i64; 3];
+    for a in 0..3 {
+        let v0 = if mv.back > 0 { 0 } else { v[a] as i128 };
+        let mut x = v0 + shr_round(f[a] as i128 * k as i128, KICK_SHIFT);
+        if mv.keep > 0 {
+            let steer = i128::try_from(mv.steer).map_err(|_| of("FIRE mixing"))?;
+            let s = steer.checked_mul(f[a] as i128).ok_or(of("FIRE mixing"))?;
+            x = shr_round(x * mv.keep as i128, SCALE_FRAC) + shr_round(s, 64);
+        }
+        if x.unsigned_abs() > model.speed_limit as u128 {
+            return Err(Error::BlowUp {
+                body,
+                speed_bits: i64::try_from(x).unwrap_or(i64::MAX),
+                limit_bits: model.speed_limit,
+            });
+        }
+        out[a] = x as i64;
+    }
+    Ok(out)
+}
+
+/// Step 3 for the particles `first..first + forces.len()`: replaces their force sums by their
+/// new velocities (raw), reading only, so a failed iteration leaves the state as it was.
+pub fn kick_particles<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
+    model: &Model,
+    fm: &FireModel,
+    mv: &FireMove,
+    classes: &C,
+    first: usize,
+    forces: &mut [[i64; 3]],
+    velocities: &V,
+) -> Result<(), Error> {
+    for (k, f) in forces.iter_mut().enumerate().take(velocities.count()) {
+        let i = first + k;
+        let v = velocities.at(k).map(|s| s.to_bits());
+        *f = new_velocity(
+            model,
+            mv,
+            *f,
+            v,
+            fm.kick[classes.class_of(i)],
+            Body::Particle(i),
+        )?;
+    }
+    Ok(())
+}
+
+/// The top wall's new velocity (step 3) under its net force `wall_force` (raw).
+pub fn kick_wall(
+    model: &Model,
+    fm: &FireModel,
+    mv: &FireMove,
+    wall: &TopWall,
+    wall_force: i64,
+) -> Result<Speed, Error> {
+    let v = new_velocity(
+        model,
+        mv,
+        [0, 0, wall_force],
+        [0, 0, wall.vz.to_bits()],
+        fm.wall_kick,
+        Body::TopWall,
+    )?;
+    Ok(Speed::from_bits(v[2]))
+}
+
+/// Commits new velocities `new_v` (from [`kick_particles`]) and moves the particles: the half
+/// step back with the old velocities first, if the move has one. Returns whether any moved
+/// more than half the skin from its `reference` position.
+pub fn drift_particles<V, P>(
+    model: &Model,
+    mv: &FireMove,
+    new_v: &[[i64; 3]],
+    velocities: &mut V,
+    positions: &mut P,
+    reference: &[[crate::units::Length; 3]],
+) -> bool
+where
+    V: crate::vectors::VectorsMut<Speed> + ?Sized,
+    P: crate::vectors::VectorsMut<crate::units::Length> + ?Sized,
+{
+    let dt = dt_of(model, mv.scale);
+    let back = dt_of(model, mv.back);
+    let n = new_v
+        .len()
+        .min(velocities.count())
+        .min(positions.count())
+        .min(reference.len());
+    let mut moved = false;
+    for (k, (nv, r)) in new_v[..n].iter().zip(&reference[..n]).enumerate() {
+        let old = velocities.at(k);
+        let mut x = positions.at(k);
+        for a in 0..3 {
+            let mut xa = x[a].to_bits();
+            if back > 0 {
+                xa -= shr_round(old[a].to_bits() as i128 * back as i128, DRIFT_SHIFT + 1) as i64;
+            }
+            xa += shr_round(nv[a] as i128 * dt as i128, DRIFT_SHIFT) as i64;
+            if a < 2 {
+                xa = wrap(xa, model.box_len[a]);
+            }
+            x[a] = crate::units::Length::from_bits(xa);
+        }
+        velocities.set(k, nv.map(Speed::from_bits));
+        positions.set(k, x);
+        moved |= norm2(&separation(r, &x, model.box_len)) > model.half_skin2;
+    }
+    moved
+}
+
+/// Commits the wall's new velocity `vz` (from [`kick_wall`]) and moves it, half step back
+/// included.
+pub fn drift_wall(model: &Model, mv: &FireMove, wall: &mut TopWall, vz: Speed) {
+    let mut z = wall.z.to_bits();
+    if mv.back > 0 {
+        let back = dt_of(model, mv.back);
+        z -= shr_round(wall.vz.to_bits() as i128 * back as i128, DRIFT_SHIFT + 1) as i64;
+    }
+    z += shr_round(
+        vz.to_bits() as i128 * dt_of(model, mv.scale) as i128,
+        DRIFT_SHIFT,
+    ) as i64;
+    wall.vz = vz;
+    wall.z = crate::units::Length::from_bits(z);
+}
+
+/// What a relaxation iteration found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FireReport {
+    /// The neighbour list was rebuilt first.
+    pub rebuilt: bool,
+    /// The sums of this iteration's state (before it moved).
+    pub sums: FireSums,
+    /// Every body was within its limit: the state was left as it was.
+    pub relaxed: bool,
+}
+
+/// One relaxation iteration on one thread. When every body is within its limit nothing moves
+/// and the report says `relaxed` (unless `test` is false: the restart test steps on anyway).
+/// On error the state is left exactly as it was.
+pub fn fire_step<C: ClassMap>(
+    model: &Model,
+    fm: &FireModel,
+    classes: &C,
+    fire: &mut Fire,
+    state: &mut State<'_>,
+    ws: &mut crate::step::Workspace<'_>,
+    test: bool,
+) -> Result<FireReport, Error> {
+    let n = state.positions.len();
+    if state.velocities.len() != n || ws.forces.len() < n {
+        return Err(Error::BufferTooSmall {
+            buffer: Buffer::Particles,
+            needed: n,
+            provided: state.velocities.len().min(ws.forces.len()),
+        });
+    }
+    let rebuilt = ws.neighbors.ensure(model, classes, state.positions)?;
+    ws.forces[..n].fill([0; 3]);
+    let (contact, _) = crate::step::accumulate_forces(
+        model,
+        classes,
+        state.positions,
+        state.velocities,
+        state.wall,
+        &ws.neighbors,
+        {
+            let mut all = Some(0..n);
+            move || all.take()
+        },
+        &mut SliceSums {
+            forces: &mut ws.forces[..n],
+            damp: &mut [],
+        },
+    )?;
+    let net = contact
+        .checked_sub(model.wall_load)
+        .ok_or(Error::Overflow {
+            quantity: "wall force",
+            body: Body::TopWall,
+        })?;
+    let sums = particle_sums(fm, classes, 0, &ws.forces[..n], state.velocities)?
+        .plus(wall_sums(fm, state.wall, net)?)?;
+    if test && sums.over == 0 {
+        return Ok(FireReport {
+            rebuilt,
+            sums,
+            relaxed: true,
+        });
+    }
+    let mut next = *fire;
+    let mv = decide(fm, &mut next, &sums);
+    kick_particles(
+        model,
+        fm,
+        &mv,
+        classes,
+        0,
+        &mut ws.forces[..n],
+        state.velocities,
+    )?;
+    let vw = kick_wall(model, fm, &mv, state.wall, net)?;
+    if drift_particles(
+        model,
+        &mv,
+        &ws.forces[..n],
+        state.velocities,
+        state.positions,
+        ws.neighbors.reference(),
+    ) {
+        ws.neighbors.invalidate();
+    }
+    drift_wall(model, &mv, state.wall, vw);
+    *fire = next;
+    Ok(FireReport {
+        rebuilt,
+        sums,
+        relaxed: false,
+    })
+}
+
+#[cfg(test)]
+// Tests compare against floating-point references computed independently of the kernels.
+#[allow(clippy::float_arithmetic)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ratio_sqrt_matches_the_float_square_root() {
+        for (num, den) in [
+            (4u128, 1u128),
+            (1, 4),
+            (2, 1),
+            (1 << 100, 3),
+            (7, 1 << 90),
+            (u128::MAX / 3, 5),
+            (12345, 678),
+        ] {
+            let got = ratio_sqrt(num, den) as f64 / 2f64.powi(32);
+            let want = (num as f64 / den as f64).sqrt();
+            assert!(
+                (got - want).abs() <= want * 1e-9 + 2f64.powi(-31),
+                "{num}/{den}: {got} vs {want}"
+            );
+        }
+        assert_eq!(ratio_sqrt(5, 0), 0);
+    }
+
+    #[test]
+    fn the_ladders_grow_after_the_delay_and_halve_on_negative_power() {
+        let fm = FireModel {
+            kick: [0; MAX_CLASSES],
+            wall_kick: 0,
+            limit: [0; MAX_CLASSES],
+            limit2: [0; MAX_CLASSES],
+            wall_limit: 0,
+            scale_max: 10 << 32,
+        };
+        let mut fire = Fire::default();
+        let up = FireSums {
+            power: 1,
+            ..FireSums::default()
+        };
+        for _ in 0..N_DELAY {
+            decide(&fm, &mut fire, &up);
+        }
+        assert_eq!(fire.scale, 1 << 32);
+        decide(&fm, &mut fire, &up);
+        assert_eq!(fire.scale, (1u64 << 32) + (1u64 << 32) / 10);
+        assert_eq!(fire.alpha, ((u64::from(ALPHA_START) * 99) / 100) as u32);
+        for _ in 0..200 {
+            decide(&fm, &mut fire, &up);
+        }
+        assert_eq!(fire.scale, 10 << 32);
+        let mv = decide(&fm, &mut fire, &FireSums::default());
+        assert_eq!(
+            (mv.back, fire.scale, fire.alpha),
+            (10 << 32, 5 << 32, ALPHA_START)
+        );
+    }
+}

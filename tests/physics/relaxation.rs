@@ -1,0 +1,217 @@
+//! FIRE relaxation at constant stress, against analytic rest points and an independent
+//! floating-point force sum: a pressed sphere ends at overlap F/k_n on both walls, a relaxed
+//! packing's every net force is within its limit when summed here from the positions, and a
+//! relaxation resumed from its state in the middle gives the bits of one that ran through.
+
+use crate::support::Scene;
+use polypack_core::{Fire, FireModel, FireSpec, Force, Ratio};
+use polypack_host::protocol::{pack, Hooks, Phase, RelaxSettings, StopCriterion, Watch};
+use polypack_host::setup::packing::{setup, Numerics, Packing};
+use polypack_host::setup::physics::Physics;
+
+/// One sphere on the bottom wall under the top wall's load F, from overlaps 0.1 and 0.05:
+/// FIRE ends where both overlaps are F/k (within the limit it stops at), the wall force
+/// balancing the load.
+#[test]
+fn a_pressed_sphere_relaxes_to_overlap_f_over_k() {
+    let load = 1e-3;
+    let scene = Scene {
+        dt: 0.02,
+        load,
+        wall_mass: 0.5,
+        ..Scene::default()
+    };
+    let mut sim = scene.sim(vec![], &[[5.0, 5.0, 0.4]], &[[0.0; 3]], 0.85);
+    let tol = 1e-3;
+    let fm = FireModel::new(
+        &sim.model,
+        &FireSpec {
+            dt_max: Ratio::from_num(5),
+            masses: &[],
+            force_limits: &[Force::from_num(tol * load)],
+            wall_limit: Force::from_num(tol * load),
+        },
+    )
+    .expect("fire model");
+    let mut fire = Fire::default();
+    let out = sim.relax(&fm, &mut fire, 100_000, true).expect("relaxes");
+    assert!(out.relaxed, "not relaxed in {} iterations", out.iterations);
+    let z = sim.positions[0][2].to_num::<f64>();
+    let top = sim.wall.z.to_num::<f64>();
+    for (name, d) in [("bottom", 0.5 - z), ("top", z + 0.5 - top)] {
+        // The stop test allows a net force of tol · F on each body.
+        assert!(
+            (d - load).abs() <= 2.0 * tol * load,
+            "{name} overlap {d:e} vs F/k = {load:e}"
+        );
+    }
+    // FIRE took it there in far fewer iterations than the ~10^4 of a damped approach.
+    assert!(out.iterations < 5_000, "{} iterations", out.iterations);
+}
+
+/// A damped relaxation is refused: FIRE needs the undamped model.
+#[test]
+fn fire_refuses_a_damped_model() {
+    let scene = Scene {
+        damping: 1.0,
+        ..Scene::default()
+    };
+    let model = scene.model();
+    let e = FireModel::new(
+        &model,
+        &FireSpec {
+            dt_max: Ratio::from_num(5),
+            masses: &[],
+            force_limits: &[Force::from_num(1e-6)],
+            wall_limit: Force::from_num(1e-6),
+        },
+    )
+    .expect_err("damped");
+    assert!(e.to_string().contains("damping"), "{e}");
+}
+
+/// A 300-sphere α = 3 packing (seed 2) through the whole default protocol (compaction, FIRE,
+/// restart test), or up to `max_steps`; with the step its relaxation began at.
+fn relaxed(max_steps: Option<u64>) -> (Packing, Watch, Option<u64>) {
+    let mut p = fresh();
+    let stop = StopCriterion {
+        max_steps: max_steps.unwrap_or(StopCriterion::default().max_steps),
+        ..StopCriterion::default()
+    };
+    let mut watch = Watch::default();
+    let mut began = None;
+    let r = pack(
+        &mut p,
+        &stop,
+        &RelaxSettings::default(),
+        &mut watch,
+        &mut Hooks {
+            checkpoint_every: 0,
+            checkpoint: &mut |_, _| Ok(()),
+            progress: &mut |pr| {
+                if pr.phase == Phase::Relax && began.is_none() {
+                    began = Some(pr.step);
+                }
+            },
+            interrupted: &|| false,
+        },
+    );
+    if max_steps.is_none() {
+        r.expect("packs");
+    }
+    (p, watch, began)
+}
+
+fn fresh() -> Packing {
+    setup(&Physics::default(), 3.0, 300, 2, &Numerics::default()).expect("setup")
+}
+
+/// The relaxed packing's net forces, summed here in f64 from the positions (k_n = 1: the
+/// force of a contact is its overlap), are each within `fire_tol · σ · d_i²`, and the
+/// particles' force on the top wall is the load within `fire_tol`.
+#[test]
+fn a_relaxed_packing_balances_every_force_by_an_independent_sum() {
+    let (p, watch, _) = relaxed(None);
+    assert_eq!(watch.phase, Phase::Relaxed);
+    let tol = RelaxSettings::default().tol;
+    let n = p.sim.len();
+    let side = p.box_len[0];
+    let pos: Vec<[f64; 3]> = p
+        .sim
+        .positions
+        .iter()
+        .map(|x| x.map(|c| c.to_num::<f64>()))
+        .collect();
+    let radius = |i: usize| p.reduced.diameters[p.sim.class_of(i)] / 2.0;
+    let top = p.sim.wall.z.to_num::<f64>();
+    let mut force = vec![[0.0f64; 3]; n];
+    let mut on_wall = 0.0;
+    let mut pairs = 0;
+    for i in 0..n {
+        for j in i + 1..n {
+            let mut d = [0.0; 3];
+            for k in 0..3 {
+                d[k] = pos[j][k] - pos[i][k];
+                if k < 2 {
+                    d[k] -= side * (d[k] / side).round();
+                }
+            }
+            let r = d.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let overlap = radius(i) + radius(j) - r;
+            if overlap > 0.0 {
+                pairs += 1;
+                for k in 0..3 {
+                    force[j][k] += overlap * d[k] / r;
+                    force[i][k] -= overlap * d[k] / r;
+                }
+            }
+        }
+        force[i][2] += (radius(i) - pos[i][2]).max(0.0);
+        let w = (pos[i][2] + radius(i) - top).max(0.0);
+        force[i][2] -= w;
+        on_wall += w;
+    }
+    assert!(pairs > 300, "a jammed packing: {pairs} contacts");
+    let stress = p.reduced.stress;
+    for (i, f) in force.iter().enumerate() {
+        let norm = f.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let limit = tol * stress * (2.0 * radius(i)).powi(2);
+        // The f64 sum and the fixed-point one differ by rounding, far below the limit.
+        assert!(
+            norm <= limit * 1.01,
+            "particle {i}: |F| = {norm:e} > {limit:e}"
+        );
+    }
+    let load = stress * side * side;
+    assert!(
+        (on_wall / load - 1.0).abs() <= tol * 1.01,
+        "wall force / load = {}",
+        on_wall / load
+    );
+}
+
+/// Stopped in the middle of the relaxation (a run that gives up at its step limit writes its
+/// checkpoint with the FIRE state), restored from that checkpoint into a fresh packing and
+/// continued: the bits of the run that went straight through.
+#[test]
+fn a_relaxation_resumed_from_a_checkpoint_in_its_middle_gives_the_same_bits() {
+    let (through, w, began) = relaxed(None);
+    assert_eq!(w.phase, Phase::Relaxed);
+    // Its first check in the relaxation was a check interval after the relaxation began.
+    let began = began.expect("relaxed") - StopCriterion::default().check_every;
+    let cut_at = began + 2 * StopCriterion::default().check_every;
+    assert!(cut_at < w.since, "the relaxation is long enough to be cut");
+    let (cut, watch, _) = relaxed(Some(cut_at));
+    assert_eq!((watch.phase, cut.sim.steps), (Phase::Relax, cut_at));
+    assert_ne!(
+        watch.fire,
+        polypack_core::Fire::default(),
+        "FIRE has a state to keep"
+    );
+    let id = polypack_host::io::checkpoint::JobId {
+        job: 1,
+        compaction: 1,
+    };
+    let bytes = polypack_host::io::checkpoint::encode(&cut, &watch, id);
+    let mut resumed = fresh();
+    let mut watch =
+        polypack_host::io::checkpoint::restore(&mut resumed, &bytes, id).expect("restores");
+    pack(
+        &mut resumed,
+        &StopCriterion::default(),
+        &RelaxSettings::default(),
+        &mut watch,
+        &mut Hooks {
+            checkpoint_every: 0,
+            checkpoint: &mut |_, _| Ok(()),
+            progress: &mut |_| {},
+            interrupted: &|| false,
+        },
+    )
+    .expect("continues");
+    assert_eq!(watch.phase, Phase::Relaxed);
+    assert_eq!(resumed.sim.steps, through.sim.steps);
+    assert_eq!(resumed.sim.positions, through.sim.positions);
+    assert_eq!(resumed.sim.velocities, through.sim.velocities);
+    assert_eq!(resumed.sim.wall, through.sim.wall);
+}
