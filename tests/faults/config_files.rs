@@ -9,7 +9,7 @@ const CASES: &[(&str, &str)] = &[
         "alpha = 2\n[numerics]\ndt = 0.1\n",
         "line 3: unknown key `dt` in [numerics] (allowed: dt_factor, skin",
     ),
-    ("[physic]\nkn = 1\n", "line 1: unknown section [physic] (allowed: [physics], [numerics], [stop])"),
+    ("[physic]\nkn = 1\n", "line 1: unknown section [physic] (allowed: [physics], [numerics], [stop], [relax])"),
     ("frobnicate = 1\n", "line 1: unknown key `frobnicate` at the top level (allowed: alpha, particles, seed, init_fnv, version)"),
     ("seed = 1\nseed = 2\n", "line 2: duplicate key"),
     (
@@ -52,6 +52,15 @@ const CASES: &[(&str, &str)] = &[
         "this configuration starts from an imported state (init_fnv)",
     ),
     ("physics = 3\n", "line 1: unknown key `physics` at the top level"),
+    (
+        "[relax]\nrelax = \"gradient\"\n",
+        "line 2: `relax` = \"gradient\" is not allowed (allowed: \"fire\", \"damped\")",
+    ),
+    (
+        "[relax]\nrelax = 1\n",
+        "line 2: `relax` = 1 is not allowed (allowed: \"fire\", \"damped\")",
+    ),
+    ("[relax]\nfire_tol = -1\n", "--fire-tol = -1 is not allowed"),
     (
         "[stop]\nmax_steps = 1e9\n",
         "line 2: `max_steps` = 1000000000.0 is not a non-negative integer",

@@ -277,8 +277,17 @@ fn interrupted_packing_resumes_from_its_checkpoint_to_the_same_bits() {
 fn a_packing_compacted_without_settling_settles_on_to_the_bits_of_one_run() {
     let whole = tmp("settle-whole");
     let parts = tmp("settle-parts");
+    // The settle phase belongs to the damped method.
     let run = |out: &Path, extra: &[&str]| {
-        let mut a = vec!["run", "--alpha", "1", "--out", out.to_str().unwrap()];
+        let mut a = vec![
+            "run",
+            "--alpha",
+            "1",
+            "--relax",
+            "damped",
+            "--out",
+            out.to_str().unwrap(),
+        ];
         a.extend_from_slice(SMALL);
         a.extend_from_slice(extra);
         host(&a)

@@ -73,7 +73,13 @@ fn fire_refuses_a_damped_model() {
 /// A 300-sphere α = 3 packing (seed 2) through the whole default protocol (compaction, FIRE,
 /// restart test), or up to `max_steps`; with the step its relaxation began at.
 fn relaxed(max_steps: Option<u64>) -> (Packing, Watch, Option<u64>) {
+    relaxed_on(max_steps, 1)
+}
+
+/// [`relaxed`] with the dynamic steps on `threads` threads.
+fn relaxed_on(max_steps: Option<u64>, threads: usize) -> (Packing, Watch, Option<u64>) {
     let mut p = fresh();
+    p.sim.set_threads(threads);
     let stop = StopCriterion {
         max_steps: max_steps.unwrap_or(StopCriterion::default().max_steps),
         ..StopCriterion::default()
@@ -214,4 +220,19 @@ fn a_relaxation_resumed_from_a_checkpoint_in_its_middle_gives_the_same_bits() {
     assert_eq!(resumed.sim.positions, through.sim.positions);
     assert_eq!(resumed.sim.velocities, through.sim.velocities);
     assert_eq!(resumed.sim.wall, through.sim.wall);
+}
+
+/// The whole default protocol gives the same bits with its dynamic steps on 1, 2 and 3
+/// threads (the relaxation's sums are exact integers, so they do not depend on the split).
+#[test]
+fn the_default_protocol_gives_the_same_bits_on_any_number_of_threads() {
+    let (one, _, _) = relaxed_on(None, 1);
+    for threads in [2, 3] {
+        let (many, w, _) = relaxed_on(None, threads);
+        assert_eq!(w.phase, Phase::Relaxed);
+        assert_eq!(many.sim.steps, one.sim.steps, "{threads} threads");
+        assert_eq!(many.sim.positions, one.sim.positions, "{threads} threads");
+        assert_eq!(many.sim.velocities, one.sim.velocities, "{threads} threads");
+        assert_eq!(many.sim.wall, one.sim.wall, "{threads} threads");
+    }
 }

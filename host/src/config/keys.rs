@@ -167,14 +167,14 @@ pub const KEYS: &[Key] = &[
     key!("numerics", "damping_ratio_cap", "damping-ratio-cap", real, Compaction, "Cap on each contact's damping ratio (0 = apply c_n literally).", |c| c.numerics.damping_ratio_cap),
     key!("numerics", "drag", "drag", real, Compaction, "Background viscous drag rate on particles and top wall, times the smallest-pair contact time (0 = none).", |c| c.numerics.drag),
     key!("numerics", "wall_speed_cap", "wall-speed-cap", real, Compaction, "Cap on the top wall's speed, m/s (0 = none): bounds the compaction rate.", |c| c.numerics.wall_speed_cap),
-    key!("stop", "check_every", "check-every", count u64, Compaction, "Steps between stop-criterion checks.", |c| c.stop.check_every),
-    key!("stop", "window", "window", count u32, Compaction, "Consecutive checks the stop tests must pass.", |c| c.stop.window),
-    key!("stop", "ke_tol", "ke-tol", real, Compaction, "Stop when KE < ke_tol * sigma * V ...", |c| c.stop.ke_tol),
+    key!("stop", "check_every", "check-every", count u64, Compaction, "Steps between checks (stop tests, progress, checkpoints; the relaxation's intervals and its restart test).", |c| c.stop.check_every),
+    key!("stop", "window", "window", count u32, Compaction, "damped: consecutive checks the stop tests must pass.", |c| c.stop.window),
+    key!("stop", "ke_tol", "ke-tol", real, Compaction, "damped: stop when KE < ke_tol * sigma * V ...", |c| c.stop.ke_tol),
     key!("stop", "phi_tol", "phi-tol", real, Compaction, "... and |d phi| between checks < phi_tol ...", |c| c.stop.phi_tol),
     key!("stop", "net_tol", "net-tol", real, Compaction, "... and contact-number changes between checks <= net_tol * N ...", |c| c.stop.net_tol),
     key!("stop", "pc_tol", "pc-tol", real, Compaction, "... or the contact-number distribution P_c moved by <= pc_tol between checks (total-variation distance).", |c| c.stop.pc_tol),
     key!("stop", "max_steps", "max-steps", count u64, StopOnly, "Give up (exit code 1, with a checkpoint) at the last check within this many steps; raising it continues the run.", |c| c.stop.max_steps),
-    key!("stop", "settle_drag", "settle-drag", real, Settle, "Once those tests pass, settle: set the background drag to this (like --drag; 0 = keep it) ...", |c| c.stop.settle_drag),
+    key!("stop", "settle_drag", "settle-drag", real, Settle, "damped: once those tests pass, settle: set the background drag to this (like --drag; 0 = keep it) ...", |c| c.stop.settle_drag),
     key!("stop", "wall_tol", "wall-tol", real, Settle, "... and stop when, with the tests above, the particles' force on the top wall is within wall_tol of the load (0 = no wall test; with --settle-drag 0 too, no settle phase).", |c| c.stop.wall_tol),
     key!("relax", "relax", "relax", choice Method::NAMES, Relax, "How a packing ends: fire (compact until the wall carries the load, then FIRE relaxation at constant stress) or damped (the dashpot compaction and settle phase, with the stop tests above).", |c| c.relax.method, Method::from_name, Method::name),
     key!("relax", "approach_speed", "approach-speed", real, Relax, "fire: the top wall's speed cap until it first carries half the load (the approach through the gas), m/s (0 = --wall-speed-cap throughout).", |c| c.relax.approach_speed),
@@ -183,7 +183,7 @@ pub const KEYS: &[Key] = &[
     key!("relax", "trigger_ke", "trigger-ke", real, Relax, "... and KE < trigger_ke * sigma * V.", |c| c.relax.trigger_ke),
     key!("relax", "fire_tol", "fire-tol", real, Relax, "fire: relaxed when every particle's net force is at most fire_tol * sigma * d_i^2 and the wall's within fire_tol of the load.", |c| c.relax.tol),
     key!("relax", "fire_dt_max", "fire-dt-max", real, Relax, "fire: the largest time step, in units of the compaction's (capped at the scene's stability bound).", |c| c.relax.dt_max),
-    key!("relax", "fire_mass", "fire-mass", choice Masses::NAMES, Relax, "fire: the masses the relaxation moves with: own (each class its own) or equal (every class the smallest's; rest points do not depend on masses).", |c| c.relax.masses, Masses::from_name, Masses::name),
+    key!("relax", "fire_mass", "fire-mass", choice Masses::NAMES, Relax, "fire: the masses the relaxation moves with: own (each class its own), equal (every class the smallest's) or area (each (d/d_min)^2 times the smallest's, so every class vibrates at about one frequency); rest points do not depend on masses.", |c| c.relax.masses, Masses::from_name, Masses::name),
 ];
 
 /// The key `section.name`.

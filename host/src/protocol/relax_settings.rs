@@ -44,17 +44,21 @@ pub enum Masses {
     Own,
     /// Every class the smallest particles' mass: large particles move as fast as small ones.
     Equal,
+    /// Each class `(d / d_min)²` times the smallest mass: a sphere's contacts, and so its
+    /// stiffness, grow like its surface, so every class then vibrates at about one frequency.
+    Area,
 }
 
 impl Masses {
     /// The names the `fire_mass` key takes.
-    pub const NAMES: &'static [&'static str] = &["own", "equal"];
+    pub const NAMES: &'static [&'static str] = &["own", "equal", "area"];
 
     /// The key's name of this choice.
     pub fn name(self) -> &'static str {
         match self {
             Masses::Own => "own",
             Masses::Equal => "equal",
+            Masses::Area => "area",
         }
     }
 
@@ -63,6 +67,7 @@ impl Masses {
         match name {
             "own" => Some(Masses::Own),
             "equal" => Some(Masses::Equal),
+            "area" => Some(Masses::Area),
             _ => None,
         }
     }
@@ -99,7 +104,7 @@ impl Default for RelaxSettings {
             approach_speed: 0.0,
             trigger_wall: 0.1,
             trigger_phi: 1e-4,
-            trigger_ke: 1.0,
+            trigger_ke: 1e-4,
             tol: 1e-4,
             dt_max: 10.0,
             masses: Masses::Own,

@@ -156,6 +156,9 @@ impl Packing {
         let masses: Vec<Ratio> = match relax.masses {
             crate::protocol::Masses::Own => Vec::new(),
             crate::protocol::Masses::Equal => vec![Ratio::ONE; self.spec.radii.len()],
+            crate::protocol::Masses::Area => (0..self.spec.radii.len())
+                .map(|c| Ratio::saturating_from_num(self.diameter(c).powi(2)))
+                .collect(),
         };
         let moving = SpecValues {
             masses: if masses.is_empty() {

@@ -35,7 +35,9 @@ impl Rung {
 }
 
 /// The ladder around `base`: the reference first, then the base itself, then one rung per
-/// varied setting.
+/// varied setting. Under FIRE the reference also tightens the trigger and the force limit,
+/// and the rungs vary the FIRE knobs (trigger, limit, time-step ceiling, masses, approach
+/// speed); under the damped method they vary its stop tests.
 pub fn ladder(base: &RunConfig) -> Vec<Rung> {
     let mut rungs = Vec::new();
     let mut add = |setting: &'static str, value: String, edit: &dyn Fn(&mut RunConfig)| {
@@ -53,6 +55,9 @@ pub fn ladder(base: &RunConfig) -> Vec<Rung> {
         c.stop.phi_tol /= 2.0;
         c.stop.net_tol /= 2.0;
         c.stop.pc_tol /= 2.0;
+        c.relax.trigger_ke /= 10.0;
+        c.relax.trigger_phi /= 2.0;
+        c.relax.tol /= 10.0;
     });
     add("default", "base".into(), &|_| {});
     for f in [0.05, 1.0 / 30.0] {
@@ -60,13 +65,33 @@ pub fn ladder(base: &RunConfig) -> Vec<Rung> {
             c.numerics.dt_factor = f
         });
     }
-    for (name, k) in [("loose", 10.0), ("medium", 3.0)] {
-        add("stop", name.into(), &move |c| {
-            c.stop.ke_tol *= k;
-            c.stop.phi_tol *= k.sqrt();
-            c.stop.net_tol *= k.sqrt();
-            c.stop.pc_tol *= k.sqrt();
+    if base.relax.method == crate::protocol::Method::Fire {
+        for k in [10.0, 0.1] {
+            add(
+                "trigger_ke",
+                format!("{:e}", base.relax.trigger_ke * k),
+                &move |c| c.relax.trigger_ke *= k,
+            );
+        }
+        add("fire_tol", format!("{:e}", base.relax.tol * 10.0), &|c| {
+            c.relax.tol *= 10.0
         });
+        add("fire_dt_max", "5".into(), &|c| c.relax.dt_max = 5.0);
+        add("fire_mass", "equal".into(), &|c| {
+            c.relax.masses = crate::protocol::Masses::Equal
+        });
+        add("approach_speed", "30".into(), &|c| {
+            c.relax.approach_speed = 30.0
+        });
+    } else {
+        for (name, k) in [("loose", 10.0), ("medium", 3.0)] {
+            add("stop", name.into(), &move |c| {
+                c.stop.ke_tol *= k;
+                c.stop.phi_tol *= k.sqrt();
+                c.stop.net_tol *= k.sqrt();
+                c.stop.pc_tol *= k.sqrt();
+            });
+        }
     }
     for z in [0.3, 3.0] {
         add("damping_ratio_cap", format!("{z}"), &move |c| {
@@ -236,20 +261,38 @@ mod tests {
 
     #[test]
     fn every_rung_but_the_reference_changes_one_setting_and_labels_are_unique() {
-        let b = base();
-        let rungs = ladder(&b);
-        assert_eq!(rungs[1].config, b);
-        let labels: std::collections::BTreeSet<String> = rungs.iter().map(Rung::label).collect();
-        assert_eq!(labels.len(), rungs.len());
-        for r in &rungs[2..] {
-            assert_ne!(r.config, b, "{} changes nothing", r.label());
-            let same_numerics = r.config.numerics == b.numerics;
-            let same_stop = r.config.stop == b.stop;
-            assert!(
-                same_numerics || same_stop,
-                "{} changes two groups",
-                r.label()
-            );
+        for method in [
+            crate::protocol::Method::Fire,
+            crate::protocol::Method::Damped,
+        ] {
+            let mut b = base();
+            b.relax.method = method;
+            let rungs = ladder(&b);
+            assert_eq!(rungs[1].config, b);
+            let labels: std::collections::BTreeSet<String> =
+                rungs.iter().map(Rung::label).collect();
+            assert_eq!(labels.len(), rungs.len());
+            for r in &rungs[2..] {
+                assert_ne!(r.config, b, "{} changes nothing", r.label());
+                let groups = [
+                    r.config.numerics != b.numerics,
+                    r.config.stop != b.stop,
+                    r.config.relax != b.relax,
+                ];
+                assert_eq!(
+                    groups.iter().filter(|&&g| g).count(),
+                    1,
+                    "{} changes two groups",
+                    r.label()
+                );
+                // A rung of the other method's knobs would measure nothing.
+                assert_eq!(r.config.relax.method, method, "{}", r.label());
+            }
+            let fire_rungs = rungs[2..]
+                .iter()
+                .filter(|r| r.config.relax != b.relax)
+                .count();
+            assert_eq!(fire_rungs > 0, method == crate::protocol::Method::Fire);
         }
     }
 
