@@ -356,13 +356,21 @@ fn new_velocity(
 ) -> Result<[i64; 3], Error> {
     let of = |quantity| Error::Overflow { quantity, body };
     let k = ((kick as i128 * mv.scale as i128) >> SCALE_FRAC) as i64;
+    // Below 2^63 the steering factor times a force is one widening multiply that cannot
+    // overflow; above, the checked product (a state far beyond any packing's).
+    let steer = i64::try_from(mv.steer).ok();
     let mut out = [0i64; 3];
     for a in 0..3 {
         let v0 = if mv.back > 0 { 0 } else { v[a] as i128 };
         let mut x = v0 + shr_round(f[a] as i128 * k as i128, KICK_SHIFT);
         if mv.keep > 0 {
-            let steer = i128::try_from(mv.steer).map_err(|_| of("FIRE mixing"))?;
-            let s = steer.checked_mul(f[a] as i128).ok_or(of("FIRE mixing"))?;
+            let s = match steer {
+                Some(st) => st as i128 * f[a] as i128,
+                None => i128::try_from(mv.steer)
+                    .ok()
+                    .and_then(|st| st.checked_mul(f[a] as i128))
+                    .ok_or(of("FIRE mixing"))?,
+            };
             x = shr_round(x * mv.keep as i128, SCALE_FRAC) + shr_round(s, 64);
         }
         if x.unsigned_abs() > model.speed_limit as u128 {

@@ -124,8 +124,9 @@ fn replay_on(g: &Golden, threads: usize) -> (String, u64, usize, u64) {
     p.sim.set_threads(threads);
     p.sim.run(g.steps).expect("steps");
     if g.relax > 0 {
+        let r = polypack_host::protocol::RelaxSettings::default();
         let fm = p
-            .start_relaxation(&polypack_host::protocol::RelaxSettings::default())
+            .start_relaxation(r.tol, r.dt_max, &r.masses.of(&p.reduced.diameters))
             .expect("relaxation model");
         for v in &mut p.sim.velocities {
             *v = [polypack_core::Speed::ZERO; 3];

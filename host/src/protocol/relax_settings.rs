@@ -73,6 +73,18 @@ impl Masses {
     }
 }
 
+impl Masses {
+    /// The mass of each class (in `m_min`) of classes of `diameters` (in `d_min`), or none
+    /// for each class's own.
+    pub fn of(self, diameters: &[f64]) -> Vec<f64> {
+        match self {
+            Masses::Own => Vec::new(),
+            Masses::Equal => vec![1.0; diameters.len()],
+            Masses::Area => diameters.iter().map(|d| d * d).collect(),
+        }
+    }
+}
+
 /// The end of a packing. Every field is a key of the `[relax]` table.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RelaxSettings {

@@ -39,7 +39,10 @@ pub fn pack(
         step: p.sim.steps,
         error,
     };
-    let fm = p.start_relaxation(relax).map_err(|e| core(p, e.into()))?;
+    let masses = relax.masses.of(&p.reduced.diameters);
+    let fm = p
+        .start_relaxation(relax.tol, relax.dt_max, &masses)
+        .map_err(|e| core(p, e.into()))?;
     if !watch.fire.is_valid(&fm) {
         // A checkpoint's FIRE state is checked against the scene it is resumed in.
         watch.fire = polypack_core::Fire::default();

@@ -143,23 +143,23 @@ impl Packing {
     /// Switches to the relaxation's model (no dashpot, no drag, no wall speed cap) and returns
     /// its FIRE tables: force limits `tol · σzz · d_i²` per class and `tol` times the load for
     /// the wall; the time step ceiling `dt_max` times the compaction's, capped at the scene's
-    /// stability bound with the masses the relaxation moves with.
+    /// stability bound with the masses the relaxation moves with: `moving_masses` per class,
+    /// in `m_min` (empty: each class its own).
     pub fn start_relaxation(
         &mut self,
-        relax: &crate::protocol::RelaxSettings,
+        tol: f64,
+        dt_max: f64,
+        moving_masses: &[f64],
     ) -> Result<polypack_core::FireModel, polypack_core::Error> {
         self.spec.damping = Ratio::ZERO;
         self.spec.damping_ratio_cap = Ratio::ZERO;
         self.spec.drag = Ratio::ZERO;
         self.spec.wall_speed_cap = polypack_core::Speed::ZERO;
         self.sim.model = self.spec.model()?;
-        let masses: Vec<Ratio> = match relax.masses {
-            crate::protocol::Masses::Own => Vec::new(),
-            crate::protocol::Masses::Equal => vec![Ratio::ONE; self.spec.radii.len()],
-            crate::protocol::Masses::Area => (0..self.spec.radii.len())
-                .map(|c| Ratio::saturating_from_num(self.diameter(c).powi(2)))
-                .collect(),
-        };
+        let masses: Vec<Ratio> = moving_masses
+            .iter()
+            .map(|&m| Ratio::saturating_from_num(m))
+            .collect();
         let moving = SpecValues {
             masses: if masses.is_empty() {
                 self.spec.masses.clone()
@@ -169,12 +169,10 @@ impl Packing {
             ..self.spec.clone()
         };
         let bound = polypack_core::model::stable_dt_bound(&moving.model_spec())?;
-        let ceiling = (bound.to_num::<f64>() / self.spec.dt.to_num::<f64>()).min(relax.dt_max);
+        let ceiling = (bound.to_num::<f64>() / self.spec.dt.to_num::<f64>()).min(dt_max);
         let limits: Vec<Force> = (0..self.spec.radii.len())
             .map(|c| {
-                Force::saturating_from_num(
-                    relax.tol * self.reduced.stress * self.diameter(c).powi(2),
-                )
+                Force::saturating_from_num(tol * self.reduced.stress * self.diameter(c).powi(2))
             })
             .collect();
         polypack_core::FireModel::new(
@@ -183,9 +181,7 @@ impl Packing {
                 dt_max: Ratio::saturating_from_num(ceiling.max(1.0)),
                 masses: &masses,
                 force_limits: &limits,
-                wall_limit: Force::saturating_from_num(
-                    relax.tol * self.spec.wall_load.to_num::<f64>(),
-                ),
+                wall_limit: Force::saturating_from_num(tol * self.spec.wall_load.to_num::<f64>()),
             },
         )
     }
