@@ -61,10 +61,10 @@ def mean_sd(values):
     return m, sd
 
 
-def fmt(x):
+def fmt(x, digits=4):
     if abs(x) >= 1000:
         return f"{x:.0f}"
-    return f"{x:.4g}"
+    return f"{x:.{digits}g}"
 
 
 def main():
@@ -82,8 +82,8 @@ def main():
             mb, sb = mean_sd([p[key] for p in pb])
             pooled = math.sqrt(((0 if math.isnan(sa) else sa) ** 2 + (0 if math.isnan(sb) else sb) ** 2) / 2)
             z = (mb - ma) / pooled if pooled > 0 else float("nan")
-            cell = lambda m, s: fmt(m) + ("" if math.isnan(s) else f" ± {fmt(s)}")
-            print(f"| {label} | {cell(ma, sa)} | {cell(mb, sb)} | {fmt(mb - ma)} | {z:+.1f} |")
+            cell = lambda m, s: fmt(m) + ("" if math.isnan(s) else f" ± {fmt(s, 2)}")
+            print(f"| {label} | {cell(ma, sa)} | {cell(mb, sb)} | {fmt(mb - ma, 2)} | {z:+.1f} |")
 
 
 if __name__ == "__main__":
