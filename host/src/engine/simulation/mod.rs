@@ -7,6 +7,25 @@
 //! between calls and refreshed every [`SORT_EVERY`] steps; every call that steps or counts
 //! puts them into it on entry and back on exit.
 
+/// The neighbour list of a simulation's buffers, resumed in its saved state. A macro, not a
+/// method: it borrows the list's fields only, so the caller may still use the others.
+macro_rules! resumed_list {
+    ($sim:expr) => {
+        NeighborList::resume(
+            NeighborBuffers {
+                cell_start: &mut $sim.cell_start,
+                cell_items: &mut $sim.cell_items,
+                cell_of: &mut $sim.cell_of,
+                list_start: &mut $sim.list_start,
+                list: &mut $sim.list,
+                reference: &mut $sim.reference,
+                ids: &$sim.order,
+            },
+            $sim.list_state,
+        )
+    };
+}
+
 mod relaxation;
 
 use crate::engine::step_error::StepError;
@@ -360,18 +379,7 @@ impl Simulation {
                     velocities: &mut self.velocities,
                     wall: &mut self.wall,
                 };
-                let neighbors = NeighborList::resume(
-                    NeighborBuffers {
-                        cell_start: &mut self.cell_start,
-                        cell_items: &mut self.cell_items,
-                        cell_of: &mut self.cell_of,
-                        list_start: &mut self.list_start,
-                        list: &mut self.list,
-                        reference: &mut self.reference,
-                        ids: &self.order,
-                    },
-                    self.list_state,
-                );
+                let neighbors = resumed_list!(self);
                 let mut ws = Workspace {
                     forces: &mut self.forces,
                     damp: &mut self.damp,
@@ -477,18 +485,7 @@ impl Simulation {
             totals: ContactTotals::default(),
         };
         loop {
-            let mut neighbors = NeighborList::resume(
-                NeighborBuffers {
-                    cell_start: &mut self.cell_start,
-                    cell_items: &mut self.cell_items,
-                    cell_of: &mut self.cell_of,
-                    list_start: &mut self.list_start,
-                    list: &mut self.list,
-                    reference: &mut self.reference,
-                    ids: &self.order,
-                },
-                self.list_state,
-            );
+            let mut neighbors = resumed_list!(self);
             let built = neighbors.ensure(&self.model, classes, &self.positions[..]);
             self.list_state = neighbors.state();
             match built {
@@ -496,18 +493,7 @@ impl Simulation {
                 Err(e) if self.grow(&e) => continue,
                 Err(e) => return Err(e),
             }
-            let neighbors = NeighborList::resume(
-                NeighborBuffers {
-                    cell_start: &mut self.cell_start,
-                    cell_items: &mut self.cell_items,
-                    cell_of: &mut self.cell_of,
-                    list_start: &mut self.list_start,
-                    list: &mut self.list,
-                    reference: &mut self.reference,
-                    ids: &self.order,
-                },
-                self.list_state,
-            );
+            let neighbors = resumed_list!(self);
             let r = count_contacts(
                 &self.model,
                 classes,

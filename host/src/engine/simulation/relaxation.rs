@@ -62,18 +62,7 @@ impl Simulation {
     ) -> Result<Residuals, polypack_core::Error> {
         let n = self.len();
         loop {
-            let mut neighbors = NeighborList::resume(
-                NeighborBuffers {
-                    cell_start: &mut self.cell_start,
-                    cell_items: &mut self.cell_items,
-                    cell_of: &mut self.cell_of,
-                    list_start: &mut self.list_start,
-                    list: &mut self.list,
-                    reference: &mut self.reference,
-                    ids: &self.order,
-                },
-                self.list_state,
-            );
+            let mut neighbors = resumed_list!(self);
             let built = neighbors.ensure(&self.model, classes, &self.positions[..]);
             let forces = built.and_then(|_| {
                 self.forces[..n].fill([0; 3]);
@@ -180,18 +169,7 @@ impl Simulation {
                     velocities: &mut self.velocities,
                     wall: &mut self.wall,
                 };
-                let neighbors = NeighborList::resume(
-                    NeighborBuffers {
-                        cell_start: &mut self.cell_start,
-                        cell_items: &mut self.cell_items,
-                        cell_of: &mut self.cell_of,
-                        list_start: &mut self.list_start,
-                        list: &mut self.list,
-                        reference: &mut self.reference,
-                        ids: &self.order,
-                    },
-                    self.list_state,
-                );
+                let neighbors = resumed_list!(self);
                 let mut ws = Workspace {
                     forces: &mut self.forces,
                     damp: &mut self.damp,
