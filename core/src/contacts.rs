@@ -3,9 +3,10 @@
 
 use crate::classes::ClassMap;
 use crate::error::{Buffer, Error};
+use crate::image::listed_separation;
 use crate::model::Model;
 use crate::neighbor::NeighborList;
-use crate::pair::{norm2, separation};
+use crate::pair::norm2;
 use crate::units::{Force, Length, LENGTH_FRAC};
 
 /// The other body of a contact.
@@ -90,10 +91,12 @@ pub fn count_contacts<C: ClassMap>(
     for i in 0..n {
         let ci = classes.class_of(i);
         let ri = model.radius[ci];
-        for &j in neighbors.neighbors(i) {
-            let jj = j as usize;
+        for &e in neighbors.neighbors(i) {
+            let jj = crate::image::partner(e);
+            let j = jj as u32;
             let cj = classes.class_of(jj);
-            let r2 = norm2(&separation(&positions[i], &positions[jj], model.box_len));
+            let shift = model.image_shift[crate::image::code(e)];
+            let r2 = norm2(&listed_separation(&positions[i], &positions[jj], shift));
             if r2 < model.contact2[ci][cj] {
                 let r = r2.isqrt() as i64;
                 t.pairs += 1;

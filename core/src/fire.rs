@@ -20,11 +20,11 @@
 //! and the wall's `|F_contact − load|` at most its own, compared as integers.
 
 use crate::classes::ClassMap;
-use crate::error::{Body, Buffer, Error};
+use crate::error::{Body, Error};
+use crate::image::listed_separation;
 use crate::model::{Model, MAX_CLASSES};
-use crate::pair::{norm2, separation, wrap};
+use crate::pair::norm2;
 use crate::state::{State, TopWall};
-use crate::sums::SliceSums;
 use crate::units::{
     shr_round, Force, Ratio, Speed, FORCE_FRAC, KICK_FRAC, LENGTH_FRAC, SPEED_FRAC,
 };
@@ -430,9 +430,10 @@ pub fn kick_wall(
     Ok(Speed::from_bits(v[2]))
 }
 
-/// Commits new velocities `new_v` (from [`kick_particles`]) and moves the particles: the half
-/// step back with the old velocities first, if the move has one. Returns whether any moved
-/// more than half the skin from its `reference` position.
+/// Commits new velocities `new_v` (from [`kick_particles`]) and moves the particles (not
+/// wrapped into the box: see [`crate::image`]): the half step back with the old velocities
+/// first, if the move has one. Returns whether any moved more than half the skin from its
+/// `reference` position.
 pub fn drift_particles<V, P>(
     model: &Model,
     mv: &FireMove,
@@ -462,14 +463,11 @@ where
                 xa -= shr_round(old[a].to_bits() as i128 * back as i128, DRIFT_SHIFT + 1) as i64;
             }
             xa += shr_round(nv[a] as i128 * dt as i128, DRIFT_SHIFT) as i64;
-            if a < 2 {
-                xa = wrap(xa, model.box_len[a]);
-            }
             x[a] = crate::units::Length::from_bits(xa);
         }
         velocities.set(k, nv.map(Speed::from_bits));
         positions.set(k, x);
-        moved |= norm2(&separation(r, &x, model.box_len)) > model.half_skin2;
+        moved |= norm2(&listed_separation(r, &x, [0, 0])) > model.half_skin2;
     }
     moved
 }
@@ -501,10 +499,9 @@ pub struct FireReport {
     pub relaxed: bool,
 }
 
-/// One relaxation iteration on one thread. When every body is within its limit nothing moves
-/// and the report says `relaxed` (unless `test` is false: the restart test steps on anyway).
-/// On error the state is left exactly as it was.
-pub fn fire_step<C: ClassMap>(
+/// One relaxation iteration on one thread of a checked state ([`crate::Stepper::fire_step`]).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn fire_step<C: ClassMap>(
     model: &Model,
     fm: &FireModel,
     classes: &C,
@@ -512,33 +509,11 @@ pub fn fire_step<C: ClassMap>(
     state: &mut State<'_>,
     ws: &mut crate::step::Workspace<'_>,
     test: bool,
+    checked: crate::step::Checked,
 ) -> Result<FireReport, Error> {
+    let (rebuilt, contact, _) =
+        crate::step::forces_on_one_thread(model, classes, state, ws, checked)?;
     let n = state.positions.len();
-    if state.velocities.len() != n || ws.forces.len() < n {
-        return Err(Error::BufferTooSmall {
-            buffer: Buffer::Particles,
-            needed: n,
-            provided: state.velocities.len().min(ws.forces.len()),
-        });
-    }
-    let rebuilt = ws.neighbors.ensure(model, classes, state.positions)?;
-    ws.forces[..n].fill([0; 3]);
-    let (contact, _) = crate::step::accumulate_forces(
-        model,
-        classes,
-        state.positions,
-        state.velocities,
-        state.wall,
-        &ws.neighbors,
-        {
-            let mut all = Some(0..n);
-            move || all.take()
-        },
-        &mut SliceSums {
-            forces: &mut ws.forces[..n],
-            damp: &mut [],
-        },
-    )?;
     let net = contact
         .checked_sub(model.wall_load)
         .ok_or(Error::Overflow {

@@ -82,12 +82,14 @@ pub mod drift;
 pub mod error;
 pub mod fire;
 pub mod hash;
+pub mod image;
 pub mod model;
 pub mod neighbor;
 mod overlap;
 pub mod pair;
 pub mod state;
 pub mod step;
+pub mod stepper;
 pub mod sums;
 pub mod units;
 pub mod vectors;
@@ -97,12 +99,13 @@ pub use contacts::{count_contacts, Contact, ContactPartner, ContactTotals};
 pub use error::{Body, Error};
 pub use fire::{Fire, FireModel, FireReport, FireSpec, FireSums};
 pub use model::{Model, ModelSpec, MAX_CLASSES};
-pub use neighbor::{ListState, NeighborBuffers, NeighborList};
+pub use neighbor::{wrap_positions, ListState, NeighborBuffers, NeighborList};
 pub use state::{State, TopWall};
 pub use step::{
-    accumulate_forces, drift_particles, drift_wall, kick_velocities, kick_wall, step, StepReport,
-    Workspace,
+    accumulate_forces, check_state, drift_particles, drift_wall, kick_velocities, kick_wall, step,
+    Checked, StepReport, Workspace,
 };
+pub use stepper::Stepper;
 pub use sums::{ForceSums, SliceSums};
 pub use units::{Force, Length, Ratio, Speed};
 pub use vectors::{Vectors, VectorsMut};

@@ -91,6 +91,8 @@ pub struct Model {
     pub(crate) damping: i64,
     pub(crate) dt: i64,
     pub(crate) box_len: [i64; 2],
+    /// The shift of each periodic image code of a list entry ([`crate::image`]).
+    pub(crate) image_shift: [[i64; 2]; crate::image::IMAGES],
     pub(crate) skin: i64,
     /// `(skin / 2)^2`, raw, twice the Length fraction.
     pub(crate) half_skin2: u128,
@@ -213,6 +215,7 @@ impl Model {
             damping: c,
             dt,
             box_len: [spec.box_x.to_bits(), spec.box_y.to_bits()],
+            image_shift: crate::image::shift_table([spec.box_x.to_bits(), spec.box_y.to_bits()]),
             skin,
             half_skin2: 0,
             speed_limit: 0,

@@ -15,10 +15,11 @@
 
 use crate::classes::ClassMap;
 use crate::error::{Body, Buffer, Error};
+use crate::image;
 use crate::model::{Model, MAX_LEVELS};
 use crate::pair::{norm2, separation};
 use crate::units::Length;
-use crate::vectors::Vectors;
+use crate::vectors::{Vectors, VectorsMut};
 
 /// Caller-provided storage of the neighbour search.
 #[derive(Debug)]
@@ -120,8 +121,9 @@ impl<'a> NeighborList<'a> {
         self.st.valid = false;
     }
 
-    /// The neighbours of particle `i` (all with a larger level, or the same level and a
-    /// larger id).
+    /// The list entries of particle `i`'s neighbours (all with a larger level, or the same
+    /// level and a larger id): each is the partner's index ([`crate::image::partner`]) and the
+    /// periodic image the pair uses.
     #[inline(always)]
     pub fn neighbors(&self, i: usize) -> &[u32] {
         let s = self.bufs.list_start[i] as usize;
@@ -129,18 +131,72 @@ impl<'a> NeighborList<'a> {
         &self.bufs.list[s..e]
     }
 
-    /// Rebuilds the list if it is invalid. Returns whether it rebuilt.
-    pub fn ensure<C: ClassMap, P: Vectors<Length> + ?Sized>(
+    /// Rebuilds the list if it is invalid, after wrapping the positions into the box (see
+    /// [`wrap_positions`]). Returns whether it rebuilt.
+    pub fn ensure<C: ClassMap, P: VectorsMut<Length> + ?Sized>(
         &mut self,
         model: &Model,
         classes: &C,
-        positions: &P,
+        positions: &mut P,
     ) -> Result<bool, Error> {
         if self.st.valid {
             return Ok(false);
         }
+        wrap_positions(model, positions);
         self.build(model, classes, positions)?;
         Ok(true)
+    }
+
+    /// Wraps the positions back into the box (x and y in `[0, L)`) and keeps a valid list
+    /// valid: each entry's image and each reference position follow the wrap, so every
+    /// listed separation and every distance moved since the build is unchanged. The steps
+    /// leave positions unwrapped between builds ([`crate::image`]); a caller wraps them
+    /// before it reads them (the [`crate::Stepper`] does when it is dropped).
+    pub fn wrap_into_box<P: VectorsMut<Length> + ?Sized>(
+        &mut self,
+        model: &Model,
+        positions: &mut P,
+    ) {
+        let n = positions.count();
+        if !self.st.valid {
+            wrap_positions(model, positions);
+            return;
+        }
+        let b = &mut self.bufs;
+        let n = n.min(b.cell_of.len()).min(b.reference.len());
+        // The wrap step of each particle, as an image code, in the binning scratch (which
+        // only a build uses).
+        let mut any = false;
+        for i in 0..n {
+            let mut x = positions.at(i);
+            let w = [0, 1].map(|a| image::wrap_step(x[a].to_bits(), model.box_len[a]));
+            b.cell_of[i] = image::code_of(w);
+            if w != [0, 0] {
+                any = true;
+                let r = &mut b.reference[i];
+                for a in 0..2 {
+                    let shift = w[a] * model.box_len[a];
+                    x[a] = Length::from_bits(x[a].to_bits() + shift);
+                    r[a] = Length::from_bits(r[a].to_bits() + shift);
+                }
+                positions.set(i, x);
+            }
+        }
+        if !any {
+            return;
+        }
+        let end = b.list_start.get(n).map_or(0, |&e| e as usize);
+        for i in 0..n {
+            let wi = image::shifts_of(b.cell_of[i]);
+            let (s, e) = (b.list_start[i] as usize, b.list_start[i + 1] as usize);
+            for e in &mut b.list[s.min(end)..e.min(end)] {
+                let j = image::partner(*e);
+                let wj = image::shifts_of(b.cell_of[j]);
+                if wi != wj {
+                    *e = image::entry(j, image::rewrapped(image::code(*e) as u32, wi, wj));
+                }
+            }
+        }
     }
 
     /// Start of each particle's neighbours in the list, particles + 1 entries: a prefix sum of
@@ -217,6 +273,12 @@ impl<'a> NeighborList<'a> {
         }
         if !b.ids.is_empty() {
             Self::check_len(Buffer::Particles, n, b.ids.len())?;
+        }
+        if n > image::MAX_PARTICLES {
+            return Err(Error::InvalidParameter {
+                name: "particles",
+                allowed: "at most 2^28 particles (the list entry's index bits)",
+            });
         }
         if classes.covers().is_some_and(|c| c < n) {
             return Err(Error::BufferTooSmall {
@@ -382,6 +444,23 @@ impl<'a> NeighborList<'a> {
     }
 }
 
+/// Wraps every position into the box along x and y (an exact ±L, only for a position one
+/// box length would bring in; any other is left for the build to refuse). The list is not
+/// touched: call it on an invalid list only ([`NeighborList::wrap_into_box`] keeps a valid
+/// one valid).
+pub fn wrap_positions<P: VectorsMut<Length> + ?Sized>(model: &Model, positions: &mut P) {
+    for i in 0..positions.count() {
+        let mut x = positions.at(i);
+        let w = [0, 1].map(|a| image::wrap_step(x[a].to_bits(), model.box_len[a]));
+        if w != [0, 0] {
+            for a in 0..2 {
+                x[a] = Length::from_bits(x[a].to_bits() + w[a] * model.box_len[a]);
+            }
+            positions.set(i, x);
+        }
+    }
+}
+
 /// The binned particles, as the search reads them.
 struct Grid<'g> {
     st: &'g ListState,
@@ -440,10 +519,12 @@ impl Grid<'_> {
                                     continue;
                                 }
                                 let cj = classes.class_of(j);
-                                let d = separation(xi, &positions.at(j), model.box_len);
+                                let xj = positions.at(j);
+                                let d = separation(xi, &xj, model.box_len);
                                 if norm2(&d) < model.cutoff2[ci][cj] {
                                     if count < cap {
-                                        out[count] = j as u32;
+                                        let code = image::minimum_image(xi, &xj, model.box_len);
+                                        out[count] = image::entry(j, code);
                                     }
                                     count += 1;
                                 }

@@ -1,6 +1,7 @@
-//! Geometry of a pair: minimum-image separation and squared distance. The force loop, the
-//! neighbour search and the contact census all use these two functions, so they agree on
-//! what "in contact" means to the last bit.
+//! Geometry of a pair: minimum-image separation and squared distance. The neighbour search
+//! finds each listed pair's image with the minimum-image convention here, and the force loop
+//! and the contact census take that image from the list ([`crate::image`]), so all three
+//! agree on what "in contact" means to the last bit.
 
 use crate::units::Length;
 
@@ -29,16 +30,4 @@ pub fn separation(xi: &[Length; 3], xj: &[Length; 3], box_len: [i64; 2]) -> [i64
 pub fn norm2(d: &[i64; 3]) -> u128 {
     let sq = |x: i64| (x as i128 * x as i128) as u128;
     sq(d[0]) + sq(d[1]) + sq(d[2])
-}
-
-/// Wraps a raw coordinate into `[0, l)`.
-#[inline(always)]
-pub fn wrap(x: i64, l: i64) -> i64 {
-    if x >= l {
-        x - l
-    } else if x < 0 {
-        x + l
-    } else {
-        x
-    }
 }

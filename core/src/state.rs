@@ -12,7 +12,8 @@ pub struct TopWall {
 }
 
 /// Positions and velocities of all particles plus the top wall. Positions in x and y lie in
-/// `[0, L)`; z is measured from the bottom wall.
+/// `[0, L)` (during a run of a [`crate::Stepper`] they may leave it by up to half the
+/// neighbour skin, [`crate::image`]); z is measured from the bottom wall.
 #[derive(Debug)]
 pub struct State<'a> {
     /// Particle centres.

@@ -26,10 +26,11 @@
 
 use crate::classes::ClassMap;
 use crate::error::{Body, Buffer, Error};
+use crate::image::{self, listed_separation};
 use crate::model::Model;
 use crate::neighbor::NeighborList;
 use crate::overlap::overlap_and_inverse;
-use crate::pair::{norm2, separation, wrap};
+use crate::pair::norm2;
 use crate::state::State;
 use crate::sums::{checked_sum, ForceSums, SliceSums};
 use crate::units::{
@@ -90,49 +91,34 @@ fn add(acc: &mut i64, x: i64, particle: usize) -> Result<(), Error> {
     Ok(())
 }
 
-/// Advances the state by one step. On error the state is left exactly as it was.
+/// Proof that a state's speeds and top wall were within the kernels' bounds when
+/// [`check_state`] looked. Every successful step keeps them so (the kick refuses a speed past
+/// the limit), so the force kernel takes the proof instead of scanning the state every step.
+#[derive(Debug, Clone, Copy)]
+pub struct Checked(());
+
+/// Advances the state by one step and wraps the positions into the box: a
+/// [`crate::Stepper`] of one step (a run of steps is cheaper through one `Stepper`). On
+/// error the state is left exactly as it was, up to that wrap.
 pub fn step<C: ClassMap>(
     model: &Model,
     classes: &C,
     state: &mut State<'_>,
     ws: &mut Workspace<'_>,
 ) -> Result<StepReport, Error> {
+    crate::Stepper::new(model, classes, state, ws)?.step()
+}
+
+/// One step of a checked state (see [`step`]); the positions are left unwrapped.
+pub(crate) fn step_checked<C: ClassMap>(
+    model: &Model,
+    classes: &C,
+    state: &mut State<'_>,
+    ws: &mut Workspace<'_>,
+    checked: Checked,
+) -> Result<StepReport, Error> {
+    let (rebuilt, wall_f, wall_b) = forces_on_one_thread(model, classes, state, ws, checked)?;
     let n = state.positions.len();
-    if state.velocities.len() != n || ws.forces.len() < n {
-        return Err(Error::BufferTooSmall {
-            buffer: Buffer::Particles,
-            needed: n,
-            provided: state.velocities.len().min(ws.forces.len()),
-        });
-    }
-    if model.damped() && ws.damp.len() < n {
-        return Err(Error::BufferTooSmall {
-            buffer: Buffer::Particles,
-            needed: n,
-            provided: ws.damp.len(),
-        });
-    }
-    let rebuilt = ws.neighbors.ensure(model, classes, state.positions)?;
-    ws.forces[..n].fill([0; 3]);
-    if model.damped() {
-        ws.damp[..n].fill(0);
-    }
-    let (wall_f, wall_b) = accumulate_forces(
-        model,
-        classes,
-        state.positions,
-        state.velocities,
-        state.wall,
-        &ws.neighbors,
-        {
-            let mut all = Some(0..n);
-            move || all.take()
-        },
-        &mut SliceSums {
-            forces: &mut ws.forces[..n],
-            damp: &mut ws.damp[..],
-        },
-    )?;
     kick_velocities(
         model,
         classes,
@@ -164,14 +150,67 @@ pub fn step<C: ClassMap>(
     })
 }
 
+/// The force half of a step or FIRE iteration on one thread: rebuilds the list if due and
+/// puts every particle's force sum (and, when damped, dashpot sum) into the workspace.
+/// Returns whether the list was rebuilt, and the top wall's contact force and dashpot sum.
+pub(crate) fn forces_on_one_thread<C: ClassMap>(
+    model: &Model,
+    classes: &C,
+    state: &mut State<'_>,
+    ws: &mut Workspace<'_>,
+    checked: Checked,
+) -> Result<(bool, i64, i64), Error> {
+    let n = state.positions.len();
+    if state.velocities.len() != n || ws.forces.len() < n {
+        return Err(Error::BufferTooSmall {
+            buffer: Buffer::Particles,
+            needed: n,
+            provided: state.velocities.len().min(ws.forces.len()),
+        });
+    }
+    if model.damped() && ws.damp.len() < n {
+        return Err(Error::BufferTooSmall {
+            buffer: Buffer::Particles,
+            needed: n,
+            provided: ws.damp.len(),
+        });
+    }
+    let rebuilt = ws.neighbors.ensure(model, classes, state.positions)?;
+    ws.forces[..n].fill([0; 3]);
+    let damp = if model.damped() {
+        ws.damp[..n].fill(0);
+        &mut ws.damp[..n]
+    } else {
+        &mut []
+    };
+    let (wall_f, wall_b) = accumulate_forces(
+        model,
+        classes,
+        state.positions,
+        state.velocities,
+        state.wall,
+        checked,
+        &ws.neighbors,
+        {
+            let mut all = Some(0..n);
+            move || all.take()
+        },
+        &mut SliceSums {
+            forces: &mut ws.forces[..n],
+            damp,
+        },
+    )?;
+    Ok((rebuilt, wall_f, wall_b))
+}
+
 /// Adds the contact forces (and, when damped, the dashpot sums) of the particles in the ranges
 /// `next_range` hands out, until it returns `None`, to `sums`, which cover all particles: a
 /// pair's force also goes to its partner, which may lie outside the range. The caller zeroes
 /// the sums. Sums are integer sums, so splitting the particles over any number
 /// of ranges, taken in any order by any number of callers with buffers of their own (added
-/// afterwards), gives the same bits. The state is checked once, before the first range; on an
-/// error the range last handed out holds the particle it names. Returns the contact force on
-/// the top wall and its dashpot sum.
+/// afterwards), gives the same bits. `checked` is the proof that the state is within the
+/// kernel's bounds; on an error the range last handed out holds the particle it names.
+/// Returns the contact force on the top wall and its dashpot sum.
 #[allow(clippy::too_many_arguments)]
 pub fn accumulate_forces<C, P, V, S>(
     model: &Model,
@@ -179,6 +218,7 @@ pub fn accumulate_forces<C, P, V, S>(
     positions: &P,
     velocities: &V,
     wall: &crate::state::TopWall,
+    _checked: Checked,
     neighbors: &NeighborList<'_>,
     mut next_range: impl FnMut() -> Option<core::ops::Range<usize>>,
     sums: &mut S,
@@ -197,7 +237,6 @@ where
             provided: sums.count().min(velocities.count()),
         });
     }
-    check_state(model, velocities, wall)?;
     let (mut wall_f, mut wall_b) = (0i64, 0i64);
     while let Some(range) = next_range() {
         if range.end > n {
@@ -225,12 +264,37 @@ where
 }
 
 /// Refuses a state the kernels' bounds do not cover (an imported or corrupted state; a
-/// stepped one always passes): speeds beyond the limit, a wall beyond `±2^20 d_min`.
-fn check_state<V: Vectors<Speed> + ?Sized>(
+/// stepped one always passes): a position outside the box (x or y outside `[0, L)`, z beyond
+/// `±2^20 d_min`), speeds beyond the limit, a wall beyond `±2^20 d_min`. Passing, it gives
+/// the proof the force kernel takes.
+pub fn check_state<P, V>(
     model: &Model,
+    positions: &P,
     velocities: &V,
     wall: &crate::state::TopWall,
-) -> Result<(), Error> {
+) -> Result<Checked, Error>
+where
+    P: Vectors<crate::units::Length> + ?Sized,
+    V: Vectors<Speed> + ?Sized,
+{
+    let z_limit = 1u64 << (LENGTH_FRAC + 20);
+    for i in 0..positions.count() {
+        let x = positions.at(i);
+        for axis in 0..2 {
+            if !(0..model.box_len[axis]).contains(&x[axis].to_bits()) {
+                return Err(Error::OutOfBox {
+                    body: Body::Particle(i),
+                    axis,
+                });
+            }
+        }
+        if x[2].to_bits().unsigned_abs() > z_limit {
+            return Err(Error::OutOfBox {
+                body: Body::Particle(i),
+                axis: 2,
+            });
+        }
+    }
     let limit = model.speed_limit as u64;
     for i in 0..velocities.count() {
         let v = velocities.at(i);
@@ -241,13 +305,13 @@ fn check_state<V: Vectors<Speed> + ?Sized>(
     if wall.vz.to_bits().unsigned_abs() > limit {
         return Err(blow_up(model, NONE, wall.vz.to_bits()));
     }
-    if wall.z.to_bits().unsigned_abs() > 1u64 << (LENGTH_FRAC + 20) {
+    if wall.z.to_bits().unsigned_abs() > z_limit {
         return Err(Error::OutOfBox {
             body: Body::TopWall,
             axis: 2,
         });
     }
-    Ok(())
+    Ok(Checked(()))
 }
 
 /// The kernel of [`accumulate_forces`], monomorphised with and without the dashpot.
@@ -282,10 +346,10 @@ where
         };
         let mut fi = [0i64; 3];
         let mut bi = 0i64;
-        for &j in neighbors.neighbors(i) {
-            let j = j as usize;
+        for &e in neighbors.neighbors(i) {
+            let j = image::partner(e);
             let cj = classes.class_of(j);
-            let d = separation(&xi, &pos.at(j), model.box_len);
+            let d = listed_separation(&xi, &pos.at(j), model.image_shift[image::code(e)]);
             let r2 = norm2(&d);
             if r2 >= model.contact2[ci][cj] {
                 continue;
@@ -555,10 +619,10 @@ pub fn kick_wall(
 }
 
 /// Commits new velocities `new_v` (from [`kick_velocities`]) and moves the particles they
-/// belong to (x and y wrapped into the box); `velocities`, `positions` and `reference` hold
-/// the same particles as `new_v` (the shortest of them sets how many). Returns whether any
-/// moved more than half the skin from its `reference` position, i.e. whether the neighbour
-/// list must be rebuilt.
+/// belong to (not wrapped into the box: see [`crate::image`]); `velocities`, `positions` and
+/// `reference` hold the same particles as `new_v` (the shortest of them sets how many).
+/// Returns whether any moved more than half the skin from its `reference` position, i.e.
+/// whether the neighbour list must be rebuilt.
 pub fn drift_particles<V, P>(
     model: &Model,
     new_v: &[[i64; 3]],
@@ -580,15 +644,12 @@ where
     for (k, (nv, r)) in new_v[..n].iter().zip(&reference[..n]).enumerate() {
         let mut x = positions.at(k);
         for a in 0..3 {
-            let mut xa = x[a].to_bits() + mul_round(nv[a], dt, DRIFT_SHIFT) as i64;
-            if a < 2 {
-                xa = wrap(xa, model.box_len[a]);
-            }
+            let xa = x[a].to_bits() + mul_round(nv[a], dt, DRIFT_SHIFT) as i64;
             x[a] = crate::units::Length::from_bits(xa);
         }
         velocities.set(k, nv.map(Speed::from_bits));
         positions.set(k, x);
-        moved |= norm2(&separation(r, &x, model.box_len)) > model.half_skin2;
+        moved |= norm2(&listed_separation(r, &x, [0, 0])) > model.half_skin2;
     }
     moved
 }

@@ -80,7 +80,7 @@ fuzz_target!(|m: Moves| -> Corpus {
     let to_speed = |v: i16| (i64::from(v) << 36).clamp(-(1 << 51), 1 << 51);
     let half_skin = (Length::from_num(skin).to_bits() / 2) as i128;
     for step in m.moves.iter().chain(std::iter::once(&Vec::new())) {
-        let rebuilt = match nl.ensure(&model, &cm, &pos[..]) {
+        let rebuilt = match nl.ensure(&model, &cm, &mut pos[..]) {
             Ok(r) => r,
             Err(e) if is_capped_grid(&e) => return Corpus::Keep,
             Err(e) => panic!("ensure: {e:?}"),
@@ -126,6 +126,14 @@ fuzz_target!(|m: Moves| -> Corpus {
         );
         if moved {
             nl.invalidate();
+        } else if step.len() % 2 == 0 {
+            // Wrapping the unwrapped positions back into the box must keep the list valid:
+            // the census at the next move compares it with the brute count again.
+            nl.wrap_into_box(&model, &mut pos[..]);
+            let in_box = pos
+                .iter()
+                .all(|x| (0..lx).contains(&x[0].to_bits()) && (0..ly).contains(&x[1].to_bits()));
+            assert!(in_box, "a position was left outside the box");
         }
     }
     Corpus::Keep

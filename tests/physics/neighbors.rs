@@ -98,7 +98,15 @@ fn random_case(alpha: f64, n: usize, seed: u64, skin: f64) -> Case {
     }
 }
 
-fn listed(case: &Case, list_pos: &[[Length; 3]], query_pos: &[[Length; 3]]) -> Vec<(usize, usize)> {
+/// The contacts the list built at `list_pos` finds at `query_pos` (moved from `list_pos`
+/// without wrapping); with `wrap`, after [`NeighborList::wrap_into_box`] has wrapped the
+/// moved positions back into the box (it must keep the list valid).
+fn listed(
+    case: &Case,
+    list_pos: &[[Length; 3]],
+    query_pos: &[[Length; 3]],
+    wrap: bool,
+) -> Vec<(usize, usize)> {
     let n = case.pos.len();
     let mut cell_start = vec![0u32; case.model.grid_cells_needed(Length::from_num(200)) + 8];
     let (mut items, mut of, mut ls, mut list, mut refp) = (
@@ -119,6 +127,18 @@ fn listed(case: &Case, list_pos: &[[Length; 3]], query_pos: &[[Length; 3]]) -> V
     });
     let classes = PerParticle(&case.classes);
     nl.build(&case.model, &classes, list_pos).expect("build");
+    let mut query_pos = query_pos.to_vec();
+    if wrap {
+        nl.wrap_into_box(&case.model, &mut query_pos[..]);
+        let l = case.model.box_len().map(|l| l.to_bits());
+        assert!(
+            query_pos
+                .iter()
+                .all(|x| (0..2).all(|k| (0..l[k]).contains(&x[k].to_bits()))),
+            "a wrapped position is outside the box"
+        );
+    }
+    let query_pos = &query_pos[..];
     let mut contacts = vec![
         polypack_core::Contact {
             i: 0,
@@ -169,7 +189,7 @@ fn grid_contacts_equal_brute_force_for_alpha_1_5_20() {
                 &case.radius,
                 case.model.box_len().map(|l| l.to_bits()),
             );
-            let got = listed(&case, &case.pos, &case.pos);
+            let got = listed(&case, &case.pos, &case.pos, false);
             assert!(!expect.is_empty());
             assert_eq!(got, expect, "alpha {alpha} seed {seed}");
         }
@@ -179,6 +199,7 @@ fn grid_contacts_equal_brute_force_for_alpha_1_5_20() {
 /// After moves shorter than half the skin, the old list still holds every contact.
 #[test]
 fn verlet_list_with_skin_survives_moves_below_half_the_skin() {
+    let mut left_box = false;
     for (alpha, n) in [(1.0, 400), (5.0, 300), (20.0, 200)] {
         for seed in 0..5 {
             let skin = 0.2;
@@ -191,23 +212,29 @@ fn verlet_list_with_skin_survives_moves_below_half_the_skin() {
                 .iter()
                 .map(|x| {
                     let mut y = x.map(|c| c.to_bits());
-                    for (k, c) in y.iter_mut().enumerate() {
+                    // Moved as the steps move them: not wrapped back into the box.
+                    for c in y.iter_mut() {
                         *c += (rng.next_u64() % (2 * half)) as i64 - half as i64;
-                        if k == 0 {
-                            *c = c.rem_euclid(lx);
-                        } else if k == 1 {
-                            *c = c.rem_euclid(ly);
-                        }
                     }
                     y.map(Length::from_bits)
                 })
                 .collect();
+            left_box |= moved.iter().any(|x| {
+                let (x, y) = (x[0].to_bits(), x[1].to_bits());
+                !(0..lx).contains(&x) || !(0..ly).contains(&y)
+            });
             let raw: Vec<[i64; 3]> = moved.iter().map(|x| x.map(|c| c.to_bits())).collect();
             let expect = brute(&raw, &case.radius, [lx, ly]);
-            let got = listed(&case, &case.pos, &moved);
-            assert_eq!(got, expect, "alpha {alpha} seed {seed}");
+            for wrap in [false, true] {
+                let got = listed(&case, &case.pos, &moved, wrap);
+                assert_eq!(got, expect, "alpha {alpha} seed {seed} wrapped {wrap}");
+            }
         }
     }
+    assert!(
+        left_box,
+        "no move left the box: the stored images were not exercised"
+    );
 }
 
 /// Storage for one neighbour list of `n` particles.

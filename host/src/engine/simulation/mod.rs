@@ -26,6 +26,24 @@ macro_rules! resumed_list {
     };
 }
 
+/// `$body` with `$classes` bound to the simulation's class map: [`Uniform`] when every
+/// particle is of class 0, else the per-particle classes (taken out of the simulation for the
+/// call, so `$body` may borrow it mutably). A macro, so `$body` is monomorphised for each map.
+macro_rules! with_classes {
+    ($sim:expr, $classes:ident => $body:expr) => {{
+        let owned = std::mem::take(&mut $sim.classes);
+        let r = if owned.is_empty() {
+            let $classes = &Uniform;
+            $body
+        } else {
+            let $classes = &PerParticle(&owned);
+            $body
+        };
+        $sim.classes = owned;
+        r
+    }};
+}
+
 mod relaxation;
 
 use crate::engine::step_error::StepError;
@@ -35,7 +53,7 @@ use polypack_core::contacts::{count_contacts, Contact, ContactTotals};
 use polypack_core::error::{Body, Buffer, Error};
 use polypack_core::{
     ClassMap, ContactPartner, Length, ListState, Model, NeighborBuffers, NeighborList, PerParticle,
-    Speed, State, StepReport, TopWall, Uniform, Workspace,
+    Speed, State, StepReport, Stepper, TopWall, Uniform, Workspace,
 };
 pub use relaxation::{RelaxOutcome, Residuals};
 use std::sync::Arc;
@@ -242,14 +260,7 @@ impl Simulation {
 
     /// Up to `n` steps in the current storage order.
     fn run_stored(&mut self, n: u64) -> Result<StepReport, StepError> {
-        if self.classes.is_empty() {
-            self.run_with(&Uniform, n)
-        } else {
-            let classes = std::mem::take(&mut self.classes);
-            let r = self.run_with(&PerParticle(&classes), n);
-            self.classes = classes;
-            r
-        }
+        with_classes!(self, classes => self.run_with(classes, n))
     }
 
     /// The error of the failed step, `e` in storage order, as the step meets it with the
@@ -401,17 +412,24 @@ impl Simulation {
                         Err(e) => r = Err(e),
                     }
                 }
-                while done < n && r.is_ok() {
-                    match polypack_core::step(&self.model, classes, &mut state, &mut ws) {
-                        Ok(rep) => {
-                            report = rep;
-                            done += 1;
-                            self.steps += 1;
+                if done < n && r.is_ok() {
+                    match Stepper::new(&self.model, classes, &mut state, &mut ws) {
+                        Ok(mut stepper) => {
+                            while done < n {
+                                match stepper.step() {
+                                    Ok(rep) => {
+                                        report = rep;
+                                        done += 1;
+                                        self.steps += 1;
+                                    }
+                                    Err(e) => {
+                                        r = Err(StepError::Core(e));
+                                        break;
+                                    }
+                                }
+                            }
                         }
-                        Err(e) => {
-                            r = Err(StepError::Core(e));
-                            break;
-                        }
+                        Err(e) => r = Err(StepError::Core(e)),
                     }
                 }
                 self.list_state = ws.neighbors.state();
@@ -436,13 +454,7 @@ impl Simulation {
     /// particle, then partner.
     pub fn census(&mut self) -> Result<Census, Error> {
         self.reorder(Direction::Gather);
-        let classes = std::mem::take(&mut self.classes);
-        let r = if classes.is_empty() {
-            self.census_with(&Uniform)
-        } else {
-            self.census_with(&PerParticle(&classes))
-        };
-        self.classes = classes;
+        let r = with_classes!(self, classes => self.census_with(classes));
         self.reorder(Direction::Scatter);
         let mut census = r.map_err(|e| self.error_by_id(e))?;
         if !self.order.is_empty() {
@@ -486,7 +498,7 @@ impl Simulation {
         };
         loop {
             let mut neighbors = resumed_list!(self);
-            let built = neighbors.ensure(&self.model, classes, &self.positions[..]);
+            let built = neighbors.ensure(&self.model, classes, &mut self.positions[..]);
             self.list_state = neighbors.state();
             match built {
                 Ok(_) => {}
@@ -530,19 +542,11 @@ impl Simulation {
 
     /// Removes a uniform horizontal drift (see [`mod@polypack_core::drift`]).
     pub fn remove_horizontal_drift(&mut self) {
-        if self.classes.is_empty() {
-            polypack_core::drift::remove_horizontal_drift(
-                &self.model,
-                &Uniform,
-                &mut self.velocities,
-            );
-        } else {
-            polypack_core::drift::remove_horizontal_drift(
-                &self.model,
-                &PerParticle(&self.classes),
-                &mut self.velocities,
-            );
-        }
+        with_classes!(self, classes => polypack_core::drift::remove_horizontal_drift(
+            &self.model,
+            classes,
+            &mut self.velocities,
+        ));
     }
 
     /// Class of particle `i`.

@@ -7,10 +7,9 @@
 use super::Simulation;
 use crate::engine::step_error::StepError;
 use crate::engine::storage_order::Direction;
-use polypack_core::fire::fire_step;
 use polypack_core::{
-    accumulate_forces, ClassMap, Fire, FireModel, FireSums, NeighborBuffers, NeighborList,
-    PerParticle, SliceSums, State, Uniform, Workspace,
+    accumulate_forces, check_state, ClassMap, Fire, FireModel, FireSums, NeighborBuffers,
+    NeighborList, PerParticle, SliceSums, State, Stepper, Uniform, Workspace,
 };
 
 /// How a call of [`Simulation::relax`] ended.
@@ -44,13 +43,7 @@ impl Simulation {
     /// The residuals of the current state under `fm` (a force evaluation; nothing moves).
     pub fn residuals(&mut self, fm: &FireModel) -> Result<Residuals, StepError> {
         self.reorder(Direction::Gather);
-        let classes = std::mem::take(&mut self.classes);
-        let r = if classes.is_empty() {
-            self.residuals_with(&Uniform, fm)
-        } else {
-            self.residuals_with(&PerParticle(&classes), fm)
-        };
-        self.classes = classes;
+        let r = with_classes!(self, classes => self.residuals_with(classes, fm));
         self.reorder(Direction::Scatter);
         r.map_err(|e| StepError::Core(self.error_by_id(e)))
     }
@@ -63,8 +56,14 @@ impl Simulation {
         let n = self.len();
         loop {
             let mut neighbors = resumed_list!(self);
-            let built = neighbors.ensure(&self.model, classes, &self.positions[..]);
-            let forces = built.and_then(|_| {
+            let built = neighbors.ensure(&self.model, classes, &mut self.positions[..]);
+            let checked = check_state(
+                &self.model,
+                &self.positions[..],
+                &self.velocities[..],
+                &self.wall,
+            );
+            let forces = built.and(checked).and_then(|checked| {
                 self.forces[..n].fill([0; 3]);
                 accumulate_forces(
                     &self.model,
@@ -72,6 +71,7 @@ impl Simulation {
                     &self.positions[..],
                     &self.velocities[..],
                     &self.wall,
+                    checked,
                     &neighbors,
                     {
                         let mut all = Some(0..n);
@@ -143,14 +143,7 @@ impl Simulation {
         n: u64,
         test: bool,
     ) -> Result<RelaxOutcome, StepError> {
-        if self.classes.is_empty() {
-            self.relax_with(&Uniform, fm, fire, n, test)
-        } else {
-            let classes = std::mem::take(&mut self.classes);
-            let r = self.relax_with(&PerParticle(&classes), fm, fire, n, test);
-            self.classes = classes;
-            r
-        }
+        with_classes!(self, classes => self.relax_with(classes, fm, fire, n, test))
     }
 
     fn relax_with<C: ClassMap>(
@@ -175,20 +168,26 @@ impl Simulation {
                     damp: &mut self.damp,
                     neighbors,
                 };
-                let r = fire_step(&self.model, fm, classes, fire, &mut state, &mut ws, test);
+                let r = Stepper::new(&self.model, classes, &mut state, &mut ws).and_then(
+                    |mut stepper| {
+                        while outcome.iterations < n {
+                            let report = stepper.fire_step(fm, fire, test)?;
+                            outcome.sums = report.sums;
+                            if report.relaxed {
+                                outcome.relaxed = true;
+                                break;
+                            }
+                            outcome.iterations += 1;
+                            self.steps += 1;
+                        }
+                        Ok(())
+                    },
+                );
                 self.list_state = ws.neighbors.state();
                 r
             };
             match result {
-                Ok(report) => {
-                    outcome.sums = report.sums;
-                    if report.relaxed {
-                        outcome.relaxed = true;
-                        return Ok(outcome);
-                    }
-                    outcome.iterations += 1;
-                    self.steps += 1;
-                }
+                Ok(()) => return Ok(outcome),
                 Err(e) if self.grow(&e) => continue,
                 Err(e) => return Err(StepError::Core(e)),
             }

@@ -40,7 +40,10 @@ use crate::engine::threaded::work_sharing::{
     equal_ranges, force_ranges, Footprints, Segments, BLOCKS_PER_WORKER,
 };
 use phases::{apply_moves, finish_step, worker_step, Kicked};
-use polypack_core::{ClassMap, Length, Model, NeighborList, Speed, StepReport, TopWall, Vectors};
+use polypack_core::{
+    check_state, wrap_positions, Checked, ClassMap, Length, Model, NeighborList, Speed, StepReport,
+    TopWall, Vectors,
+};
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Mutex, RwLock};
@@ -178,6 +181,8 @@ pub struct Parts<'s, 'l> {
 /// The state as the workers see it. The particles' arrays are written block by block in the
 /// drift phase; the rest by worker 0 only while the others wait.
 struct Shared<'s, 'l> {
+    /// The proof that the state was checked when the call began.
+    checked: Checked,
     positions: &'s SharedVectors<Length>,
     velocities: &'s SharedVectors<Speed>,
     wall: &'s mut TopWall,
@@ -276,6 +281,31 @@ impl Engine {
         parts: &mut Parts<'_, '_>,
         n: u64,
     ) -> (u64, Result<StepReport, StepError>) {
+        let checked = match check_state(
+            model,
+            &parts.positions[..],
+            &parts.velocities[..],
+            parts.wall,
+        ) {
+            Ok(c) => c,
+            Err(e) => return (0, Err(StepError::Core(e))),
+        };
+        let outcome = self.run_checked(model, classes, parts, n, checked);
+        // The steps leave positions unwrapped between list builds.
+        parts
+            .neighbors
+            .wrap_into_box(model, &mut parts.positions[..]);
+        outcome
+    }
+
+    fn run_checked<C: ClassMap + Sync>(
+        &mut self,
+        model: &Model,
+        classes: &C,
+        parts: &mut Parts<'_, '_>,
+        n: u64,
+        checked: Checked,
+    ) -> (u64, Result<StepReport, StepError>) {
         let threads = self.threads();
         let np = parts.positions.len();
         let kick_blocks = threads * BLOCKS_PER_WORKER;
@@ -304,6 +334,7 @@ impl Engine {
         }
         let crew = Crew {
             shared: RwLock::new(Shared {
+                checked,
                 positions: &self.positions,
                 velocities: &self.velocities,
                 wall: &mut *parts.wall,
@@ -457,6 +488,7 @@ fn lead<C: ClassMap>(
                 split_work(sh, np, kick_blocks);
                 return Ok(false);
             }
+            wrap_positions(model, &mut sh.positions.chunk(0..np));
             sh.neighbors.bin(model, classes, sh.positions)?;
             Ok(true)
         })();

@@ -43,6 +43,7 @@ pub(super) fn force_phase<C: ClassMap>(
         sh.positions,
         sh.velocities,
         sh.wall,
+        sh.checked,
         sh.neighbors,
         || {
             let b = blocks.next()?;

@@ -90,8 +90,8 @@ impl Footprints {
             };
             for i in range.clone() {
                 mark(i);
-                for &j in partners(i) {
-                    mark(j as usize);
+                for &e in partners(i) {
+                    mark(polypack_core::image::partner(e));
                 }
             }
         }
