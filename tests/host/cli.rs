@@ -120,8 +120,11 @@ fn small_sweep_writes_the_output_contract_and_resumes() {
         for f in [
             "particles.csv",
             "contacts.csv",
+            "phi_profile.csv",
+            "rdf.csv",
             "snapshot.xyz",
             "snapshot.vtk",
+            "snapshot.dump",
             "config.toml",
             "checkpoint.bin",
             "result.csv",
@@ -172,22 +175,35 @@ fn small_sweep_writes_the_output_contract_and_resumes() {
     );
     // The bulky outputs of a finished packing (not committed) come back from its final
     // checkpoint, the same bytes, without stepping further.
-    let particles = fs::read(out.join("alpha-2/particles.csv")).unwrap();
-    let contacts = fs::read(out.join("alpha-2/contacts.csv")).unwrap();
-    for f in [
+    let regenerated = [
         "particles.csv",
         "contacts.csv",
+        "phi_profile.csv",
+        "rdf.csv",
         "snapshot.vtk",
         "snapshot.xyz",
-    ] {
+        "snapshot.dump",
+    ];
+    let before: Vec<Vec<u8>> = regenerated
+        .iter()
+        .map(|f| fs::read(out.join("alpha-2").join(f)).unwrap())
+        .collect();
+    for f in regenerated {
         fs::remove_file(out.join("alpha-2").join(f)).unwrap();
     }
     let third = host(&args);
     assert_eq!(third.code, 0, "{}", third.stderr);
     assert_eq!(fs::read_to_string(out.join("summary.csv")).unwrap(), rows);
-    assert!(fs::read(out.join("alpha-2/particles.csv")).unwrap() == particles);
-    assert!(fs::read(out.join("alpha-2/contacts.csv")).unwrap() == contacts);
-    assert!(out.join("alpha-2/snapshot.vtk").exists());
+    for (f, b) in regenerated.iter().zip(&before) {
+        assert!(
+            &fs::read(out.join("alpha-2").join(f)).unwrap() == b,
+            "{f} came back different"
+        );
+    }
+    // A packing finished before one of them existed gets it at the next rerun.
+    fs::remove_file(out.join("alpha-2/rdf.csv")).unwrap();
+    assert_eq!(host(&args).code, 0);
+    assert!(fs::read(out.join("alpha-2/rdf.csv")).unwrap() == before[3]);
     // A result row written by an older polypack (fewer columns) is analysed again from the
     // final checkpoint: the same row as before.
     let result = out.join("alpha-1/result.csv");

@@ -1,6 +1,7 @@
 """Reads a packing's snapshots with the real readers (OVITO's and VTK's Python packages) and
 checks what they read back against the packing's own CSV files: particle count, radii,
-positions, and the force-chain lines with their normal forces.
+positions, and the force-chain lines with their normal forces; reads the LAMMPS dump with
+OVITO the same way, and recomputes Φ(z) and g(r) with numpy from particles.csv.
 
 Usage: python check.py PACKING_DIR   (exit code 0 = all checks passed)
 """
@@ -61,6 +62,94 @@ def main(d: Path) -> int:
     )
     pts = vtk_to_numpy(poly.GetPoints().GetData())
     check("vtk: positions", max(abs(pts[i][k] - pos[i][k]) for i in range(n) for k in range(3)) < 1e-9)
+    # OVITO: the LAMMPS dump (SI units, ids from 1, type = class + 1).
+    header = open(d / "snapshot.xyz").readlines()[1]
+    d_min = float(header.split("d_min_m=")[1].split()[0])
+    dump = import_file(str(d / "snapshot.dump")).compute()
+    check(f"ovito dump: {dump.particles.count} particles", dump.particles.count == n)
+    ids = list(dump.particles["Particle Identifier"])
+    order = sorted(range(n), key=lambda k: ids[k])
+    check("ovito dump: ids 1..n", [ids[k] for k in order] == list(range(1, n + 1)))
+    dp = dump.particles.positions
+    check(
+        "ovito dump: positions (m)",
+        max(abs(dp[order[i]][k] / d_min - pos[i][k]) for i in range(n) for k in range(3)) < 1e-9,
+    )
+    dr = dump.particles["Radius"]
+    # OVITO keeps radii in single precision.
+    check("ovito dump: radii (m)", max(abs(dr[order[i]] / d_min / radius[i] - 1) for i in range(n)) < 2e-7)
+    dt = dump.particles["Particle Type"]
+    check("ovito dump: types", all(dt[order[i]] == int(parts[i]["class"]) + 1 for i in range(n)))
+    dc = dump.particles["contacts"]
+    check("ovito dump: contacts", all(int(dc[order[i]]) == int(parts[i]["contacts"]) for i in range(n)))
+
+    # Φ(z) and g(r), recomputed here with numpy from particles.csv and the snapshot's box.
+    import numpy as np
+
+    lattice = [float(v) for v in header.split('Lattice="')[1].split('"')[0].split()]
+    lx, ly, height = lattice[0], lattice[4], lattice[8]
+    z = np.array([p[2] for p in pos])
+    rad = np.array(radius)
+    with open(d / "phi_profile.csv") as f:
+        prof = list(csv.DictReader(f))
+    lo = np.array([float(r["z_lo"]) for r in prof])
+    hi = np.array([float(r["z_hi"]) for r in prof])
+    u1 = np.maximum(lo[:, None] - z[None, :], -rad[None, :])
+    u2 = np.minimum(hi[:, None] - z[None, :], rad[None, :])
+    cap = np.where(u2 > u1, np.pi * (rad**2 * (u2 - u1) - (u2**3 - u1**3) / 3), 0.0)
+    phi = cap.sum(axis=1) / (lx * ly * (hi - lo))
+    got = np.array([float(r["phi"]) for r in prof])
+    check(f"phi(z): {len(prof)} slabs against numpy", np.abs(phi - got).max() < 2e-6)
+    check("phi(z): slabs cover the cell", abs(lo[0]) < 1e-9 and abs(hi[-1] - height) < 1e-5)
+
+    with open(d / "result.csv") as f:
+        res = next(csv.DictReader(f))
+    w_lo, w_hi = float(res["bulk_lo"]), float(res["bulk_hi"])
+    with open(d / "rdf.csv") as f:
+        rdf = list(csv.DictReader(f))
+    r_lo = np.array([float(r["r_lo"]) for r in rdf])
+    r_hi = np.array([float(r["r_hi"]) for r in rdf])
+    g_got = np.array([float(r["g"]) for r in rdf])
+    bin_w = r_hi[0] - r_lo[0]
+    xyz = np.array(pos)
+    box = np.array([lx, ly])
+
+    def counts_of(inside):
+        counts = np.zeros(len(rdf), dtype=np.int64)
+        for i in np.flatnonzero(inside):
+            dd = xyz - xyz[i]
+            dd[:, :2] -= box * np.round(dd[:, :2] / box)
+            r = np.sqrt((dd**2).sum(axis=1))
+            k = np.floor(r / bin_w)
+            k = k[(np.arange(n) != i) & (k < len(rdf))].astype(int)
+            np.add.at(counts, k, 1)
+        return counts
+
+    # result.csv rounds the window to 1e-4: a centre that close to its edges may be on
+    # either side, so each such choice is tried. g(r) is turned back into pair counts per
+    # shell (integers, up to the window's rounding in the density) and compared exactly,
+    # but for a pair a rounding away from a shell edge (particles.csv has 12 decimals),
+    # which may sit in the next shell: at most two such moves.
+    near = np.flatnonzero((np.abs(z - w_lo) < 2e-4) | (np.abs(z - w_hi) < 2e-4))
+    sure = (z > w_lo) & (z < w_hi)
+    sure[near] = False
+    matched = False
+    for mask in range(2 ** min(len(near), 4)):
+        inside = sure.copy()
+        for b, i in enumerate(near[:4]):
+            inside[i] = bool(mask >> b & 1)
+        density = inside.sum() / (lx * ly * (w_hi - w_lo))
+        ideal = density * 4 / 3 * np.pi * (r_hi**3 - r_lo**3)
+        got = g_got * ideal * inside.sum()
+        if np.abs(got - np.round(got)).max() > 0.05:
+            continue
+        diff = np.round(got).astype(np.int64) - counts_of(inside)
+        if diff.sum() == 0 and np.abs(diff).sum() <= 4 and np.abs(diff).max() <= 1:
+            matched = True
+            break
+    check(f"g(r): {len(rdf)} shells against numpy (window {w_lo}..{w_hi})", matched)
+    check("g(r): the contact peak is near r = d", g_got[r_lo < 0.9].max() < 1e-9 and g_got.max() > 1)
+
     print("all reader checks passed" if not fails else f"{len(fails)} checks failed")
     return 1 if fails else 0
 

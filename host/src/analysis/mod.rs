@@ -5,6 +5,8 @@
 pub(crate) mod comparison;
 pub(crate) mod convergence;
 pub mod outputs;
+pub(crate) mod profiles;
 pub(crate) mod seed_stats;
+pub(crate) mod snapshots;
 pub mod structure;
 pub mod summary;

@@ -1,14 +1,30 @@
 //! Turns a finished packing into its structure and its files (the output contract of docs/output-format.md).
 
+use crate::analysis::profiles::{
+    phi_profile, radial_distribution, Centres, PROFILE_BIN, RDF_BIN, RDF_RANGE_DMAX,
+};
+use crate::analysis::snapshots::{lammps_dump, vtk, xyz, Chain};
 use crate::analysis::structure::{analyse, Cell, Link, Structure};
 use crate::analysis::summary::SummaryRow;
 use crate::io::atomic;
 use crate::setup::packing::Packing;
 use polypack_core::hash::state_hash;
 use polypack_core::ContactPartner;
-use std::fmt::Write as _;
 use std::io;
 use std::path::Path;
+
+/// A finished packing's outputs that are not committed with it (the bulky ones, and those
+/// newer than some committed packings): a rerun writes them again from the final checkpoint
+/// when any is missing.
+pub const REGENERATED: &[&str] = &[
+    "particles.csv",
+    "contacts.csv",
+    "phi_profile.csv",
+    "rdf.csv",
+    "snapshot.xyz",
+    "snapshot.vtk",
+    "snapshot.dump",
+];
 
 /// Bulk window margin next to each wall, in units of `d_max` (at most a quarter of the cell
 /// height, so small cells keep a window).
@@ -19,14 +35,6 @@ pub const CONNECTIVITY_HEADER: &[&str] = &["alpha", "seed", "c", "count", "fract
 
 /// Header of `connectivity_by_size.csv`, per packing and per sweep.
 pub const BY_SIZE_HEADER: &[&str] = &["alpha", "seed", "class", "d_r", "c", "count", "fraction"];
-
-/// A contact with everything the outputs need.
-#[derive(Debug, Clone, Copy)]
-struct Chain {
-    i: usize,
-    partner: ContactPartner,
-    overlap: f64,
-}
 
 /// What a finished packing yields.
 #[derive(Debug, Clone)]
@@ -114,7 +122,13 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
         state_hash: hash,
     };
 
-    write_particles(p, dir, &class, &diameter, &census)?;
+    let contacts: Vec<usize> = census
+        .pair_counts
+        .iter()
+        .zip(&census.wall_counts)
+        .map(|(a, b)| *a as usize + *b as usize)
+        .collect();
+    write_particles(p, dir, &class, &diameter, &contacts)?;
     // Contact forces in newtons: k_n δ, δ in d_min.
     let newtons = p.reduced.d_min * p.stiffness();
     write_contacts(dir, &chains, newtons)?;
@@ -127,6 +141,11 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
         vtk(p, &diameter, &class, &chains, newtons).as_bytes(),
     )?;
 
+    atomic::write(
+        &dir.join("snapshot.dump"),
+        lammps_dump(p, &diameter, &class, &contacts).as_bytes(),
+    )?;
+    write_profiles(p, dir, &z, &diameter, s.bulk_window, d_max)?;
     write_connectivity(p, dir, s)?;
     // Written last: its presence marks the packing as finished.
     SummaryRow::write(&dir.join("result.csv"), std::slice::from_ref(&row))?;
@@ -144,16 +163,11 @@ fn write_particles(
     dir: &Path,
     class: &[usize],
     diameter: &[f64],
-    census: &crate::engine::simulation::Census,
+    contacts: &[usize],
 ) -> io::Result<()> {
     let n = p.sim.len();
-    let contacts = census
-        .pair_counts
-        .iter()
-        .zip(&census.wall_counts)
-        .map(|(a, b)| *a as usize + *b as usize);
     let mut rows = Vec::with_capacity(n);
-    for (i, c) in contacts.enumerate() {
+    for (i, &c) in contacts.iter().enumerate() {
         let x = &p.sim.positions[i];
         let v = &p.sim.velocities[i];
         rows.push(vec![
@@ -245,108 +259,56 @@ fn write_connectivity(p: &Packing, dir: &Path, s: &Structure) -> io::Result<()> 
     atomic::write_csv(&dir.join("connectivity_by_size.csv"), BY_SIZE_HEADER, &by)
 }
 
-/// Extended XYZ (OVITO reads it): positions in `d_min`, radius, class, contacts.
-fn xyz(p: &Packing, diameter: &[f64], class: &[usize]) -> String {
-    let n = p.sim.len();
-    let mut s = String::with_capacity(80 * n);
-    let _ = writeln!(s, "{n}");
-    let _ = writeln!(
-        s,
-        "Lattice=\"{} 0 0 0 {} 0 0 0 {}\" Properties=species:S:1:pos:R:3:radius:R:1:class:I:1 pbc=\"T T F\" unit=d_min d_min_m={:e}",
-        p.box_len[0],
-        p.box_len[1],
-        p.sim.wall.z.to_num::<f64>(),
-        p.reduced.d_min
-    );
-    for i in 0..n {
-        let x = &p.sim.positions[i];
-        let _ = writeln!(
-            s,
-            "P {} {} {} {} {}",
-            x[0],
-            x[1],
-            x[2],
-            diameter[i] / 2.0,
-            class[i]
-        );
-    }
-    s
-}
-
-/// Legacy VTK polydata (ParaView reads it): particles as vertices with radius and class, force
-/// chains as lines between centres (to the periodic image across a seam) with the force.
-fn vtk(p: &Packing, diameter: &[f64], class: &[usize], chains: &[Chain], newtons: f64) -> String {
-    let n = p.sim.len();
-    let pos: Vec<[f64; 3]> = p
+/// `phi_profile.csv` (Φ(z) between the walls) and `rdf.csv` (g(r) of the bulk window's
+/// centres), lengths in `d_min`.
+fn write_profiles(
+    p: &Packing,
+    dir: &Path,
+    z: &[f64],
+    diameter: &[f64],
+    window: (f64, f64),
+    d_max: f64,
+) -> io::Result<()> {
+    let height = p.sim.wall.z.to_num::<f64>();
+    let area = p.box_len[0] * p.box_len[1];
+    let rows: Vec<Vec<String>> = phi_profile(z, diameter, area, height, PROFILE_BIN)
+        .iter()
+        .map(|s| {
+            [s.lo, s.hi, height - s.hi, height - s.lo, s.phi]
+                .iter()
+                .map(|v| format!("{v:.6}"))
+                .collect()
+        })
+        .collect();
+    atomic::write_csv(
+        &dir.join("phi_profile.csv"),
+        &["z_lo", "z_hi", "from_top_lo", "from_top_hi", "phi"],
+        &rows,
+    )?;
+    let positions: Vec<[f64; 3]> = p
         .sim
         .positions
         .iter()
         .map(|x| x.map(|c| c.to_num::<f64>()))
         .collect();
-    let mut points = pos.clone();
-    let mut lines = Vec::new();
-    for c in chains {
-        if let ContactPartner::Particle(j) = c.partner {
-            let (a, b) = (pos[c.i], pos[j as usize]);
-            let mut end = b;
-            for k in 0..2 {
-                let l = p.box_len[k];
-                let d = b[k] - a[k];
-                if d > l / 2.0 {
-                    end[k] -= l;
-                } else if d < -l / 2.0 {
-                    end[k] += l;
-                }
-            }
-            let e = if end == b {
-                j as usize
-            } else {
-                points.push(end);
-                points.len() - 1
-            };
-            lines.push((c.i, e, c.overlap * newtons));
-        }
-    }
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "# vtk DataFile Version 3.0\npolypack packing alpha {}\nASCII\nDATASET POLYDATA",
-        p.alpha
-    );
-    let _ = writeln!(s, "POINTS {} double", points.len());
-    for x in &points {
-        let _ = writeln!(s, "{} {} {}", x[0], x[1], x[2]);
-    }
-    let _ = writeln!(s, "VERTICES {} {}", n, 2 * n);
-    for i in 0..n {
-        let _ = writeln!(s, "1 {i}");
-    }
-    let _ = writeln!(s, "LINES {} {}", lines.len(), 3 * lines.len());
-    for (a, b, _) in &lines {
-        let _ = writeln!(s, "2 {a} {b}");
-    }
-    let _ = writeln!(
-        s,
-        "POINT_DATA {}\nSCALARS radius double 1\nLOOKUP_TABLE default",
-        points.len()
-    );
-    for k in 0..points.len() {
-        let _ = writeln!(s, "{}", if k < n { diameter[k] / 2.0 } else { 0.0 });
-    }
-    let _ = writeln!(s, "SCALARS class int 1\nLOOKUP_TABLE default");
-    for k in 0..points.len() {
-        let _ = writeln!(s, "{}", if k < n { class[k] as i64 } else { -1 });
-    }
-    let _ = writeln!(
-        s,
-        "CELL_DATA {}\nSCALARS normal_force_n double 1\nLOOKUP_TABLE default",
-        n + lines.len()
-    );
-    for _ in 0..n {
-        let _ = writeln!(s, "0");
-    }
-    for (_, _, f) in &lines {
-        let _ = writeln!(s, "{f:e}");
-    }
-    s
+    // Every shell inside the cell: no farther than the window is from each wall.
+    let margin = window.0.min(height - window.1);
+    let r_max = (RDF_RANGE_DMAX * d_max)
+        .min(margin)
+        .min(0.5 * p.box_len[0].min(p.box_len[1]));
+    let centres = Centres {
+        positions: &positions,
+        box_len: p.box_len,
+    };
+    let rows: Vec<Vec<String>> = radial_distribution(&centres, window, r_max, RDF_BIN)
+        .iter()
+        .map(|s| {
+            vec![
+                format!("{:.4}", s.lo),
+                format!("{:.4}", s.hi),
+                format!("{:.6}", s.g),
+            ]
+        })
+        .collect();
+    atomic::write_csv(&dir.join("rdf.csv"), &["r_lo", "r_hi", "g"], &rows)
 }

@@ -2,6 +2,7 @@
 //! earlier, continued from its checkpoint, or afresh. A directory holding a packing that
 //! cannot be shown to be this job's is refused, with nothing changed, unless `--restart`.
 
+use crate::analysis::outputs::REGENERATED;
 use crate::analysis::summary::SummaryRow;
 use crate::config::RunConfig;
 use crate::error::InputError;
@@ -39,10 +40,11 @@ fn refuse(dir: &Path, why: &str) -> InputError {
 }
 
 /// The summary row of a finished packing's `result.csv`, if it is whole (one row that
-/// parses, of the job's α, N and seed) and the bulky outputs (not committed) are beside it;
-/// otherwise the outputs are regenerated from the final checkpoint.
+/// parses, of the job's α, N and seed) and the outputs not committed with it
+/// ([`REGENERATED`]) are beside it; otherwise the outputs are regenerated from the final
+/// checkpoint.
 pub fn finished_row(dir: &Path, cfg: &RunConfig) -> Option<SummaryRow> {
-    if !dir.join("particles.csv").exists() {
+    if REGENERATED.iter().any(|f| !dir.join(f).exists()) {
         return None;
     }
     let rows = SummaryRow::read(&dir.join("result.csv")).ok()?;
