@@ -215,7 +215,9 @@ impl Model {
             damping: c,
             dt,
             box_len: [spec.box_x.to_bits(), spec.box_y.to_bits()],
-            image_shift: crate::image::shift_table([spec.box_x.to_bits(), spec.box_y.to_bits()]),
+            // Filled once the box is known to be valid (a product with an unchecked side
+            // could overflow).
+            image_shift: [[0; 2]; crate::image::IMAGES],
             skin,
             half_skin2: 0,
             speed_limit: 0,
@@ -351,6 +353,7 @@ impl Model {
                 "x and y sides at least 2 (d_max + skin) for the minimum-image convention",
             ));
         }
+        self.image_shift = crate::image::shift_table(self.box_len);
         Ok(())
     }
 

@@ -125,6 +125,7 @@ fn small_sweep_writes_the_output_contract_and_resumes() {
             "snapshot.xyz",
             "snapshot.vtk",
             "snapshot.dump",
+            "packing.npz",
             "config.toml",
             "checkpoint.bin",
             "result.csv",
@@ -183,6 +184,7 @@ fn small_sweep_writes_the_output_contract_and_resumes() {
         "snapshot.vtk",
         "snapshot.xyz",
         "snapshot.dump",
+        "packing.npz",
     ];
     let before: Vec<Vec<u8>> = regenerated
         .iter()

@@ -57,6 +57,35 @@ fn a_huge_skin_is_refused_by_name() {
     );
 }
 
+/// `step_no_panic`: a negative box side overflowed the periodic-image table (`−1 × L`), which
+/// was filled before the box was checked.
+#[test]
+fn a_negative_box_side_is_refused_by_name() {
+    let radii = [Length::from_num(0.5)];
+    let masses = [Ratio::ONE];
+    for side in [i64::MIN, -1] {
+        let r = Model::new(&ModelSpec {
+            radii: &radii,
+            masses: &masses,
+            box_x: Length::from_bits(side),
+            box_y: Length::from_num(10),
+            damping: Ratio::ZERO,
+            damping_ratio_cap: Ratio::ZERO,
+            drag: Ratio::ZERO,
+            dt: Ratio::from_num(0.01),
+            skin: Length::from_num(0.2),
+            wall_mass: Ratio::ONE,
+            wall_load: Force::ZERO,
+            wall_speed_cap: Speed::ZERO,
+            gravity_kick: Speed::ZERO,
+        });
+        assert!(
+            matches!(r, Err(Error::InvalidParameter { name: "box", .. })),
+            "expected the box to be refused, got {r:?}"
+        );
+    }
+}
+
 /// `step_no_panic`: particles of 1e-8 d_min in a box of 5e5 d_min need more grid cells than
 /// a `usize` holds; counting them overflowed.
 #[test]

@@ -1,7 +1,8 @@
 """Reads a packing's snapshots with the real readers (OVITO's and VTK's Python packages) and
 checks what they read back against the packing's own CSV files: particle count, radii,
 positions, and the force-chain lines with their normal forces; reads the LAMMPS dump with
-OVITO the same way, and recomputes Φ(z) and g(r) with numpy from particles.csv.
+OVITO the same way, reads packing.npz with numpy, and recomputes Φ(z) and g(r) with numpy
+from particles.csv.
 
 Usage: python check.py PACKING_DIR   (exit code 0 = all checks passed)
 """
@@ -149,6 +150,30 @@ def main(d: Path) -> int:
             break
     check(f"g(r): {len(rdf)} shells against numpy (window {w_lo}..{w_hi})", matched)
     check("g(r): the contact peak is near r = d", g_got[r_lo < 0.9].max() < 1e-9 and g_got.max() > 1)
+
+    # packing.npz with numpy: the same particles and contacts as the CSV files, in SI units.
+    with np.load(d / "packing.npz") as npz:
+        check("npz: units said", "metres" in str(npz["units"]) or " m," in str(npz["units"]))
+        check("npz: d_min", abs(float(npz["d_min"]) - d_min) <= 1e-15 * d_min)
+        check("npz: positions", npz["positions"].shape == (n, 3) and np.abs(npz["positions"] / d_min - xyz).max() < 1e-9)
+        check("npz: radii", np.abs(npz["radii"] / d_min - rad).max() < 1e-12)
+        check("npz: classes", list(npz["class"]) == [int(x["class"]) for x in parts])
+        check("npz: contact numbers", list(npz["contact_number"]) == [int(x["contacts"]) for x in parts])
+        check("npz: box", np.allclose(npz["box"] / d_min, [lx, ly, height], rtol=1e-12))
+        check("npz: periodic x, y", list(npz["periodic"]) == [True, True, False])
+        check("npz: state hash", str(npz["state_hash"]) == res["state_hash"])
+        with open(d / "contacts.csv") as f:
+            every = list(csv.DictReader(f))
+        pairs = npz["pairs"]
+        check(
+            f"npz: {len(pairs)} contacts as contacts.csv",
+            pairs.shape == (len(every), 2)
+            and all(int(r["i"]) == a and int(r["j"]) == b for r, (a, b) in zip(every, pairs)),
+        )
+        check(
+            "npz: normal forces (N)",
+            np.allclose(npz["normal_force"], [float(r["normal_force_n"]) for r in every], rtol=1e-12, atol=0),
+        )
 
     print("all reader checks passed" if not fails else f"{len(fails)} checks failed")
     return 1 if fails else 0

@@ -6,7 +6,7 @@ use crate::analysis::profiles::{
 use crate::analysis::snapshots::{lammps_dump, vtk, xyz, Chain};
 use crate::analysis::structure::{analyse, Cell, Link, Structure};
 use crate::analysis::summary::SummaryRow;
-use crate::io::atomic;
+use crate::io::{atomic, npz};
 use crate::setup::packing::Packing;
 use polypack_core::hash::state_hash;
 use polypack_core::ContactPartner;
@@ -24,6 +24,7 @@ pub const REGENERATED: &[&str] = &[
     "snapshot.xyz",
     "snapshot.vtk",
     "snapshot.dump",
+    "packing.npz",
 ];
 
 /// Bulk window margin next to each wall, in units of `d_max` (at most a quarter of the cell
@@ -146,6 +147,8 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
         lammps_dump(p, &diameter, &class, &contacts).as_bytes(),
     )?;
     write_profiles(p, dir, &z, &diameter, s.bulk_window, d_max)?;
+    let arrays = npz_arrays(p, &diameter, &class, &contacts, &chains, newtons, hash);
+    atomic::write(&dir.join("packing.npz"), &npz::archive(&arrays)?)?;
     write_connectivity(p, dir, s)?;
     // Written last: its presence marks the packing as finished.
     SummaryRow::write(&dir.join("result.csv"), std::slice::from_ref(&row))?;
@@ -311,4 +314,93 @@ fn write_profiles(
         })
         .collect();
     atomic::write_csv(&dir.join("rdf.csv"), &["r_lo", "r_hi", "g"], &rows)
+}
+
+/// The arrays of `packing.npz`, in SI units (the analysis tools' own), with the units and
+/// the contact encoding said inside it.
+fn npz_arrays(
+    p: &Packing,
+    diameter: &[f64],
+    class: &[usize],
+    contacts: &[usize],
+    chains: &[Chain],
+    newtons: f64,
+    hash: u64,
+) -> Vec<npz::Array> {
+    let n = p.sim.len();
+    let m = p.reduced.d_min;
+    let positions: Vec<f64> = p
+        .sim
+        .positions
+        .iter()
+        .flat_map(|x| x.map(|c| c.to_num::<f64>() * m))
+        .collect();
+    let radii: Vec<f64> = diameter.iter().map(|d| d / 2.0 * m).collect();
+    let pairs: Vec<i64> = chains
+        .iter()
+        .flat_map(|c| {
+            let j = match c.partner {
+                ContactPartner::Particle(j) => j as i64,
+                ContactPartner::BottomWall => -1,
+                ContactPartner::TopWall => -2,
+            };
+            [c.i as i64, j]
+        })
+        .collect();
+    let k = chains.len();
+    vec![
+        npz::Array::text(
+            "units",
+            "lengths in m, forces in N; pairs: (i, j) with j = -1 the bottom wall, -2 the top wall",
+        ),
+        npz::Array::f64("positions", &[n, 3], &positions),
+        npz::Array::f64("radii", &[n], &radii),
+        npz::Array::i64(
+            "class",
+            &[n],
+            &class.iter().map(|&c| c as i64).collect::<Vec<_>>(),
+        ),
+        npz::Array::i64(
+            "contact_number",
+            &[n],
+            &contacts.iter().map(|&c| c as i64).collect::<Vec<_>>(),
+        ),
+        npz::Array::f64(
+            "class_diameters",
+            &[p.counts.len()],
+            &p.reduced
+                .diameters
+                .iter()
+                .map(|d| d * m)
+                .collect::<Vec<_>>(),
+        ),
+        npz::Array::f64(
+            "box",
+            &[3],
+            &[
+                p.box_len[0] * m,
+                p.box_len[1] * m,
+                p.sim.wall.z.to_num::<f64>() * m,
+            ],
+        ),
+        npz::Array::bool("periodic", &[3], &[true, true, false]),
+        npz::Array::f64("d_min", &[], &[m]),
+        npz::Array::f64("alpha", &[], &[p.alpha]),
+        npz::Array::i64("seed", &[], &[p.seed as i64]),
+        npz::Array::text("state_hash", &format!("{hash:016x}")),
+        npz::Array::i64("pairs", &[k, 2], &pairs),
+        npz::Array::f64(
+            "overlap",
+            &[k],
+            &chains.iter().map(|c| c.overlap * m).collect::<Vec<_>>(),
+        ),
+        npz::Array::f64(
+            "normal_force",
+            &[k],
+            &chains
+                .iter()
+                .map(|c| c.overlap * newtons)
+                .collect::<Vec<_>>(),
+        ),
+    ]
 }
