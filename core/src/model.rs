@@ -357,6 +357,26 @@ impl Model {
         Ok(())
     }
 
+    /// Refuses the position `x` of particle `i` unless x and y lie in `[0, L)` and z within
+    /// `±2^20 d_min` (the range every kernel's sums are proved for).
+    pub(crate) fn check_position(&self, i: usize, x: &[Length; 3]) -> Result<(), Error> {
+        for axis in 0..2 {
+            if !(0..self.box_len[axis]).contains(&x[axis].to_bits()) {
+                return Err(Error::OutOfBox {
+                    body: Body::Particle(i),
+                    axis,
+                });
+            }
+        }
+        if x[2].to_bits().unsigned_abs() > 1u64 << (LENGTH_FRAC + 20) {
+            return Err(Error::OutOfBox {
+                body: Body::Particle(i),
+                axis: 2,
+            });
+        }
+        Ok(())
+    }
+
     /// Number of size classes.
     pub fn classes(&self) -> usize {
         self.n_classes

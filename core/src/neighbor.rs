@@ -14,7 +14,7 @@
 //! build, so any pair not in the list is still apart.
 
 use crate::classes::ClassMap;
-use crate::error::{Body, Buffer, Error};
+use crate::error::{Buffer, Error};
 use crate::image;
 use crate::model::{Model, MAX_LEVELS};
 use crate::pair::{norm2, separation};
@@ -288,23 +288,9 @@ impl<'a> NeighborList<'a> {
             });
         }
         let (mut z_lo, mut z_hi) = (i64::MAX, i64::MIN);
-        let z_limit = 1i64 << (crate::units::LENGTH_FRAC + 20);
         for i in 0..n {
             let x = positions.at(i);
-            for axis in 0..2 {
-                if !(0..model.box_len[axis]).contains(&x[axis].to_bits()) {
-                    return Err(Error::OutOfBox {
-                        body: Body::Particle(i),
-                        axis,
-                    });
-                }
-            }
-            if x[2].to_bits().unsigned_abs() > z_limit as u64 {
-                return Err(Error::OutOfBox {
-                    body: Body::Particle(i),
-                    axis: 2,
-                });
-            }
+            model.check_position(i, &x)?;
             z_lo = z_lo.min(x[2].to_bits());
             z_hi = z_hi.max(x[2].to_bits());
         }

@@ -277,23 +277,8 @@ where
     P: Vectors<crate::units::Length> + ?Sized,
     V: Vectors<Speed> + ?Sized,
 {
-    let z_limit = 1u64 << (LENGTH_FRAC + 20);
     for i in 0..positions.count() {
-        let x = positions.at(i);
-        for axis in 0..2 {
-            if !(0..model.box_len[axis]).contains(&x[axis].to_bits()) {
-                return Err(Error::OutOfBox {
-                    body: Body::Particle(i),
-                    axis,
-                });
-            }
-        }
-        if x[2].to_bits().unsigned_abs() > z_limit {
-            return Err(Error::OutOfBox {
-                body: Body::Particle(i),
-                axis: 2,
-            });
-        }
+        model.check_position(i, &positions.at(i))?;
     }
     let limit = model.speed_limit as u64;
     for i in 0..velocities.count() {
@@ -305,7 +290,7 @@ where
     if wall.vz.to_bits().unsigned_abs() > limit {
         return Err(blow_up(model, NONE, wall.vz.to_bits()));
     }
-    if wall.z.to_bits().unsigned_abs() > z_limit {
+    if wall.z.to_bits().unsigned_abs() > 1u64 << (LENGTH_FRAC + 20) {
         return Err(Error::OutOfBox {
             body: Body::TopWall,
             axis: 2,
