@@ -23,7 +23,15 @@ const STEPS: u64 = 20;
 /// The dense `BASE`-sphere packing at `alpha`.
 fn base(alpha: f64) -> Packing {
     let num = Numerics::default();
-    let mut p = setup(&Physics::default(), alpha, BASE, 1, &num).expect("setup");
+    let mut p = setup(
+        &Physics::default(),
+        &polypack_host::setup::sizes::Sizes::Paper,
+        alpha,
+        BASE,
+        1,
+        &num,
+    )
+    .expect("setup");
     // The job of these defaults, which the cached checkpoint carries.
     let id = RunConfig {
         alpha,

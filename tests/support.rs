@@ -98,7 +98,15 @@ pub fn compacted_column(seed: u64) -> (Packing, Watch) {
         damping_ratio_cap: 1.0,
         ..Numerics::default()
     };
-    let mut p = setup(&Physics::default(), 1.0, 400, seed, &num).expect("setup");
+    let mut p = setup(
+        &Physics::default(),
+        &polypack_host::setup::sizes::Sizes::Paper,
+        1.0,
+        400,
+        seed,
+        &num,
+    )
+    .expect("setup");
     let stop = StopCriterion {
         net_tol: 0.01,
         ..StopCriterion::default()

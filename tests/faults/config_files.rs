@@ -9,7 +9,17 @@ const CASES: &[(&str, &str)] = &[
         "alpha = 2\n[numerics]\ndt = 0.1\n",
         "line 3: unknown key `dt` in [numerics] (allowed: dt_factor, skin",
     ),
-    ("[physic]\nkn = 1\n", "line 1: unknown section [physic] (allowed: [physics], [numerics], [stop], [relax])"),
+    ("[physic]\nkn = 1\n", "line 1: unknown section [physic] (allowed: [physics], [numerics], [stop], [relax], [sizes])"),
+    ("[sizes]\nsource = \"x\"\n", "line 1: [sizes] needs `diameters`, an array of numbers"),
+    (
+        "[sizes]\nsource = \"x\"\ndiameters = [1.0, 2.0]\nvolume_fractions = [0.5, 0.2]\ncumulative_error = 0\nsauter_error = 0\nleft_out = 0\n",
+        "[sizes] of x: the volume fractions must be > 0 and sum to 1 (they sum to 0.7)",
+    ),
+    (
+        "[sizes]\nsource = \"x\"\ndiameters = [2.0, 1.0]\nvolume_fractions = [0.5, 0.5]\ncumulative_error = 0\nsauter_error = 0\nleft_out = 0\n",
+        "[sizes] of x: the diameters must start at 1 (d_min) and not decrease",
+    ),
+    ("[sizes]\nshape = 1\n", "unknown key `shape` in [sizes] (allowed: source, diameters"),
     ("frobnicate = 1\n", "line 1: unknown key `frobnicate` at the top level (allowed: alpha, particles, seed, init_fnv, version)"),
     ("seed = 1\nseed = 2\n", "line 2: duplicate key"),
     (

@@ -416,6 +416,51 @@ fn bad_input_is_refused_with_exit_code_2_and_writes_nothing() {
             "unexpected argument '--frobnicate'",
         ),
         (&["run", "--threads", "0"], "--threads = 0"),
+        (
+            &[
+                "run",
+                "--psd",
+                "lognormal:d50=1e-3,sigma=0.3",
+                "--alpha",
+                "2",
+            ],
+            "--alpha is not allowed with a requested size distribution",
+        ),
+        (
+            &[
+                "sweep",
+                "--psd",
+                "lognormal:d50=1e-3,sigma=0.3",
+                "--alpha",
+                "1..3",
+            ],
+            "--alpha 1..3 is not allowed with a requested size distribution",
+        ),
+        (
+            &["run", "--psd", SIEVE, "--d-max", "1e-3"],
+            "--d-max and --psd",
+        ),
+        (
+            &["run", "--psd", "lognormal:d50=1e-3,sigma=9"],
+            "sigma = 9 is not allowed",
+        ),
+        (
+            &["run", "--psd", "missing.csv"],
+            "--psd missing.csv: cannot read",
+        ),
+        (
+            &[
+                "run",
+                "--psd",
+                SIEVE,
+                "--psd-classes",
+                "4",
+                "--particles",
+                "500",
+            ],
+            "--particles = 500 is below 1214 for --psd",
+        ),
+        (&["run", "--psd-classes", "4"], "--psd"),
     ];
     for (args, msg) in cases {
         let mut v: Vec<&str> = args.to_vec();
@@ -449,6 +494,80 @@ fn bad_input_is_refused_with_exit_code_2_and_writes_nothing() {
         "precious"
     );
     let _ = fs::remove_dir_all(&out);
+}
+
+/// The sieve curve of the tests (a uniform medium sand, mm, percent passing by mass).
+const SIEVE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/sieve-sand.csv");
+
+/// A packing of a sieve curve: its classes, counts and metres follow the curve, its record
+/// keeps the classes (so it reruns to the same bits without the file), and a different
+/// number of classes is a different job.
+#[test]
+fn a_sieve_curve_packs_and_its_record_reruns_it_without_the_file() {
+    let dir = tmp("psd");
+    let first = dir.join("first");
+    let mut a = vec!["run", "--psd", SIEVE, "--psd-classes", "4"];
+    a.extend_from_slice(&["--out", first.to_str().unwrap()]);
+    a.extend_from_slice(SMALL);
+    let o = host(&a);
+    assert_eq!(o.code, 0, "{}", o.stderr);
+    let packing = first.join("psd");
+    let record = fs::read_to_string(packing.join("config.toml")).unwrap();
+    assert!(
+        record.contains("[sizes]") && record.contains("sieve-sand.csv"),
+        "{record}"
+    );
+    // The classes' diameters in metres lie inside the curve's 0.25-1 mm, their counts add
+    // up, and by volume each class holds about a quarter.
+    let text = fs::read_to_string(packing.join("size_classes.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 4);
+    assert_eq!(rows.iter().map(|r| r[3]).sum::<f64>(), 150.0);
+    for r in &rows {
+        assert!(r[2] > 0.25e-3 && r[2] < 1e-3, "{r:?}");
+        assert!((r[4] - 0.25).abs() < 0.1, "{r:?}");
+    }
+    // The curve is in metres, so its largest class sets d_max.
+    let d_max: f64 = record
+        .lines()
+        .find_map(|l| l.strip_prefix("d_max = "))
+        .and_then(|v| v.parse().ok())
+        .expect("d_max in the record");
+    assert!(
+        (rows[3][2] / d_max - 1.0).abs() < 1e-9,
+        "{} vs {d_max}",
+        rows[3][2]
+    );
+    // The record alone reruns it.
+    let again = dir.join("again");
+    let o2 = host(&[
+        "run",
+        "--config",
+        packing.join("config.toml").to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+        "--force",
+        "--quiet",
+    ]);
+    assert_eq!(o2.code, 0, "{}", o2.stderr);
+    let hash = |o: &str| o.trim_end().rsplit(',').next().unwrap_or("").to_string();
+    assert_eq!(
+        hash(&o2.stdout),
+        hash(&o.stdout),
+        "same state hash from the record"
+    );
+    // Into the same directory with other classes: another job, refused.
+    let mut b = vec!["run", "--psd", SIEVE, "--psd-classes", "3"];
+    b.extend_from_slice(&["--out", first.to_str().unwrap()]);
+    b.extend_from_slice(SMALL);
+    let o3 = host(&b);
+    assert_eq!(o3.code, 2, "{}", o3.stderr);
+    assert!(o3.stderr.contains("sizes --psd"), "{}", o3.stderr);
+    let _ = fs::remove_dir_all(&dir);
 }
 
 #[test]

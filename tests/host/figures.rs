@@ -202,3 +202,55 @@ fn bad_csv_is_named_by_file_and_line() {
     assert!(o.stderr.contains("summary.csv line 1"), "{}", o.stderr);
     let _ = fs::remove_dir_all(&dir);
 }
+
+/// Φ(z) next to each wall and g(r): one line each, every slab within 8 d_max of its wall a
+/// point (d_max = 2 here, 0.1-thick slabs over a 40-high cell: 160 per wall), every shell a
+/// point, no markers.
+#[test]
+fn structure_charts_draw_the_wall_profiles_and_g_of_r() {
+    let dir = tmp("structure");
+    fixture(&dir);
+    let p = dir.join("alpha-2");
+    let mut profile = String::from("z_lo,z_hi,from_top_lo,from_top_hi,phi\n");
+    for k in 0..400 {
+        let (lo, hi) = (f64::from(k) * 0.1, f64::from(k + 1) * 0.1);
+        profile.push_str(&format!("{lo},{hi},{},{},0.6\n", 40.0 - hi, 40.0 - lo));
+    }
+    fs::write(p.join("phi_profile.csv"), profile).unwrap();
+    let mut rdf = String::from("r_lo,r_hi,g\n");
+    for k in 0..50 {
+        rdf.push_str(&format!(
+            "{},{},1.0\n",
+            f64::from(k) * 0.02,
+            f64::from(k + 1) * 0.02
+        ));
+    }
+    fs::write(p.join("rdf.csv"), rdf).unwrap();
+    draw_all(&dir, None).expect("figures");
+    let points = |file: &str| -> Vec<usize> {
+        let text = svg(&dir.join("figures").join(file));
+        let doc = roxmltree::Document::parse(&text).unwrap();
+        let mut n: Vec<usize> = doc
+            .descendants()
+            .filter(|e| e.has_tag_name("polyline"))
+            .map(|e| {
+                e.attribute("points")
+                    .unwrap_or("")
+                    .split_whitespace()
+                    .count()
+            })
+            .filter(|&k| k > 2)
+            .collect();
+        n.sort();
+        n
+    };
+    assert_eq!(points("fig8_phi_profile_alpha-2.svg"), [160, 160]);
+    assert_eq!(points("fig9_rdf_alpha-2.svg"), [50]);
+    let profile_svg = svg(&dir.join("figures/fig8_phi_profile_alpha-2.svg"));
+    assert_eq!(
+        count(&profile_svg, "circle"),
+        0,
+        "dense curves have no markers"
+    );
+    let _ = fs::remove_dir_all(&dir);
+}

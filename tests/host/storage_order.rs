@@ -14,7 +14,15 @@ use std::collections::BTreeSet;
 
 /// A compacting α = 3 packing of 400 spheres (loose, so particles travel between sorts).
 fn packing() -> polypack_host::setup::packing::Packing {
-    setup(&Physics::default(), 3.0, 400, 7, &Numerics::default()).expect("setup")
+    setup(
+        &Physics::default(),
+        &polypack_host::setup::sizes::Sizes::Paper,
+        3.0,
+        400,
+        7,
+        &Numerics::default(),
+    )
+    .expect("setup")
 }
 
 /// `steps` steps of the core's `step` in placement order, growing buffers as it asks.

@@ -131,7 +131,15 @@ fn short_calls_with_edits_between_them_give_the_same_bits_on_any_number_of_threa
         wall_speed_cap: 0.0,
         ..Numerics::default()
     };
-    let mut dense = setup(&physics, 3.0, 300, 1, &num).expect("setup");
+    let mut dense = setup(
+        &physics,
+        &polypack_host::setup::sizes::Sizes::Paper,
+        3.0,
+        300,
+        1,
+        &num,
+    )
+    .expect("setup");
     dense.sim.run(40_000).expect("compaction");
     let contacts = dense.sim.census().expect("census").totals.pairs;
     assert!(contacts >= 150, "only {contacts} contacts");

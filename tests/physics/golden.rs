@@ -120,7 +120,15 @@ fn replay_on(g: &Golden, threads: usize) -> (String, u64, usize, u64) {
         wall_speed_cap: g.wall_speed_cap,
         ..Numerics::default()
     };
-    let mut p = setup(&physics, g.alpha, g.particles, 1, &num).expect("setup");
+    let mut p = setup(
+        &physics,
+        &polypack_host::setup::sizes::Sizes::Paper,
+        g.alpha,
+        g.particles,
+        1,
+        &num,
+    )
+    .expect("setup");
     p.sim.set_threads(threads);
     p.sim.run(g.steps).expect("steps");
     if g.relax > 0 {

@@ -109,7 +109,15 @@ fn relaxed_on(max_steps: Option<u64>, threads: usize) -> (Packing, Watch, Option
 }
 
 fn fresh() -> Packing {
-    setup(&Physics::default(), 3.0, 300, 2, &Numerics::default()).expect("setup")
+    setup(
+        &Physics::default(),
+        &polypack_host::setup::sizes::Sizes::Paper,
+        3.0,
+        300,
+        2,
+        &Numerics::default(),
+    )
+    .expect("setup")
 }
 
 /// The relaxed packing's net forces, summed here in f64 from the positions (k_n = 1: the

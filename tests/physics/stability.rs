@@ -73,7 +73,15 @@ fn compact_case(case: &str, mut p: Packing, stop: &StopCriterion) -> Outcome {
 }
 
 fn packing(physics: &Physics, alpha: f64, n: usize, num: &Numerics) -> Packing {
-    setup(physics, alpha, n, 1, num).expect("setup")
+    setup(
+        physics,
+        &polypack_host::setup::sizes::Sizes::Paper,
+        alpha,
+        n,
+        1,
+        num,
+    )
+    .expect("setup")
 }
 
 /// Everything finite and inside the cell.
@@ -308,7 +316,15 @@ fn a_box_narrower_than_d_max_and_zero_stress_are_refused_by_name() {
         stress: 0.0,
         ..Physics::default()
     };
-    let e = setup(&zero, 1.0, 100, 1, &Numerics::default()).expect_err("zero stress");
+    let e = setup(
+        &zero,
+        &polypack_host::setup::sizes::Sizes::Paper,
+        1.0,
+        100,
+        1,
+        &Numerics::default(),
+    )
+    .expect_err("zero stress");
     assert!(e.0.contains("--sigma = 0"), "{e}");
     println!("| sigma = 0 | error: {e} | 0 | - | - | - |");
 }
@@ -320,7 +336,15 @@ fn a_time_step_above_the_bound_is_refused_with_the_bound() {
         dt_factor: 1.0,
         ..Numerics::default()
     };
-    let e = setup(&Physics::default(), 1.0, 100, 1, &num).expect_err("dt = contact time");
+    let e = setup(
+        &Physics::default(),
+        &polypack_host::setup::sizes::Sizes::Paper,
+        1.0,
+        100,
+        1,
+        &num,
+    )
+    .expect_err("dt = contact time");
     assert!(
         e.0.contains("stability bound") && e.0.contains("the largest stable --dt-factor is 0.1837"),
         "{e}"

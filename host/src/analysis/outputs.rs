@@ -25,6 +25,7 @@ pub const REGENERATED: &[&str] = &[
     "snapshot.vtk",
     "snapshot.dump",
     "packing.npz",
+    "size_classes.csv",
 ];
 
 /// Bulk window margin next to each wall, in units of `d_max` (at most a quarter of the cell
@@ -150,6 +151,7 @@ pub fn finish(p: &mut Packing, dir: &Path, wall_seconds: f64) -> io::Result<Fini
     let arrays = npz_arrays(p, &diameter, &class, &contacts, &chains, newtons, hash);
     atomic::write(&dir.join("packing.npz"), &npz::archive(&arrays)?)?;
     write_connectivity(p, dir, s)?;
+    write_size_classes(p, dir)?;
     // Written last: its presence marks the packing as finished.
     SummaryRow::write(&dir.join("result.csv"), std::slice::from_ref(&row))?;
     Ok(Finished {
@@ -260,6 +262,43 @@ fn write_connectivity(p: &Packing, dir: &Path, s: &Structure) -> io::Result<()> 
         }
     }
     atomic::write_csv(&dir.join("connectivity_by_size.csv"), BY_SIZE_HEADER, &by)
+}
+
+/// `size_classes.csv`: each class's diameter (in `d_min` and in metres), its particles and
+/// its share of the solid volume, as the packing holds them.
+fn write_size_classes(p: &Packing, dir: &Path) -> io::Result<()> {
+    let volume: Vec<f64> = p
+        .counts
+        .iter()
+        .enumerate()
+        .map(|(c, &n)| n as f64 * p.diameter(c).powi(3))
+        .collect();
+    let total: f64 = volume.iter().sum();
+    let rows: Vec<Vec<String>> = p
+        .counts
+        .iter()
+        .enumerate()
+        .map(|(c, &n)| {
+            vec![
+                c.to_string(),
+                format!("{}", p.diameter(c)),
+                format!("{:e}", p.diameter(c) * p.reduced.d_min),
+                n.to_string(),
+                format!("{:.6}", volume[c] / total),
+            ]
+        })
+        .collect();
+    atomic::write_csv(
+        &dir.join("size_classes.csv"),
+        &[
+            "class",
+            "diameter_dmin",
+            "diameter_m",
+            "count",
+            "volume_fraction",
+        ],
+        &rows,
+    )
 }
 
 /// `phi_profile.csv` (Φ(z) between the walls) and `rdf.csv` (g(r) of the bulk window's

@@ -42,6 +42,15 @@ pub struct Common {
     /// `host export-lammps` writes it) instead of a random gas; --particles follows it.
     #[arg(long)]
     pub init: Option<PathBuf>,
+    /// Size distribution instead of the paper's uniform-in-volume one over --alpha: a CSV
+    /// curve (diameter_m|mm|um|relative, cumulative_number|volume|mass[_percent]) or
+    /// lognormal:d50=D,sigma=S[,basis=volume|number|mass][,lo=Q][,hi=Q] (d50 in m); split into
+    /// --psd-classes classes of equal volume. A curve in metres sets --d-max.
+    #[arg(long, value_name = "FILE.csv|lognormal:...")]
+    pub psd: Option<String>,
+    /// Classes a --psd distribution is split into (1 to 16).
+    #[arg(long, default_value_t = crate::setup::sizes::DEFAULT_CLASSES, requires = "psd")]
+    pub psd_classes: usize,
     /// The flags of the key table: physics, numerics, stop criterion, particle number.
     #[command(flatten)]
     pub keys: KeyArgs,
@@ -57,12 +66,15 @@ impl Common {
         explicit: &[String],
     ) -> Result<RunConfig, InputError> {
         check_seed(seed)?;
+        let given = |key: &str| explicit.iter().any(|e| e == key);
         let mut c = self.flag_config(alpha, seed);
         let mut particles_from_file = false;
         if let Some(path) = &self.config {
             let file = crate::config::file::read(path)?;
-            file.apply_unless(&mut c, |key| explicit.iter().any(|e| e == key));
-            if !explicit.iter().any(|e| e == "d_max") && !file.has("physics", "d_max") {
+            file.apply_unless(&mut c, |key| {
+                given(key) || (key == "psd" && self.psd.is_some())
+            });
+            if !given("d_max") && !file.has("physics", "d_max") {
                 c.physics.d_max = physics::default_d_max(c.physics.stiffness, c.physics.stress);
             }
             particles_from_file = file.has("", "particles");
@@ -103,7 +115,38 @@ impl Common {
             }
             None => {}
         }
+        if let Some(spec) = &self.psd {
+            let resolved = crate::setup::sizes::resolve(spec, self.psd_classes, c.particles)?;
+            if let Some(d_max) = resolved.d_max {
+                if given("d_max") {
+                    return Err(InputError(format!(
+                        "--d-max and --psd {spec} are not allowed together: the curve is in metres and sets d_max = {} m (give its diameters as diameter_relative to choose the scale)",
+                        crate::error::show(d_max)
+                    )));
+                }
+                c.physics.d_max = d_max;
+            }
+            c.sizes = crate::setup::sizes::Sizes::Given(resolved.sizes);
+        }
+        if let Some(ratio) = c.sizes.alpha() {
+            if given("alpha") {
+                return Err(InputError(
+                    "--alpha is not allowed with a requested size distribution (--psd, or the [sizes] of --config): its classes set the size ratio".into(),
+                ));
+            }
+            c.alpha = ratio;
+        }
         Ok(c)
+    }
+
+    /// Whether the packings have a requested size distribution (`--psd`, or a `--config`
+    /// file's `[sizes]`), which sets α.
+    pub fn requests_sizes(&self) -> Result<bool, InputError> {
+        match (&self.psd, &self.config) {
+            (Some(_), _) => Ok(true),
+            (None, Some(path)) => Ok(crate::config::file::read(path)?.has_sizes()),
+            (None, None) => Ok(false),
+        }
     }
 
     /// How much progress `--quiet` and `--verbose` ask for.

@@ -17,11 +17,22 @@ pub(super) fn jobs(
     common: &Common,
     explicit: &[String],
 ) -> Result<Sweep, InputError> {
-    let alphas = lists::alphas(alpha)?;
     let seeds = lists::seeds(seeds)?;
-    // A sweep's α and seeds are its lists: a file's alpha and seed do not apply.
     let mut explicit = explicit.to_vec();
-    explicit.extend(["alpha".to_string(), "seed".to_string()]);
+    // A requested distribution sets α: one packing per seed.
+    let alphas = if common.requests_sizes()? {
+        if explicit.iter().any(|e| e == "alpha") {
+            return Err(InputError(format!(
+                "--alpha {alpha} is not allowed with a requested size distribution (--psd, or the [sizes] of --config): its classes set the size ratio"
+            )));
+        }
+        vec![f64::NAN]
+    } else {
+        // A sweep's α and seeds are its lists: a file's alpha and seed do not apply.
+        explicit.push("alpha".to_string());
+        lists::alphas(alpha)?
+    };
+    explicit.push("seed".to_string());
     let mut jobs = Vec::new();
     for &a in &alphas {
         for &s in &seeds {

@@ -6,6 +6,7 @@
 use crate::config::keys::{find, Key, Value, KEYS};
 use crate::config::RunConfig;
 use crate::error::{show, InputError};
+use crate::setup::sizes::{GivenSizes, Sizes};
 use std::path::Path;
 
 /// The tables a file may have besides the top level.
@@ -24,6 +25,8 @@ const BEFORE_THE_KEY: &[(&str, &str, Value)] = &[
 #[derive(Debug, Clone, Default)]
 pub struct FileSettings {
     entries: Vec<(&'static Key, Value)>,
+    /// The `[sizes]` table: a requested distribution's classes.
+    sizes: Option<GivenSizes>,
 }
 
 impl FileSettings {
@@ -47,6 +50,14 @@ impl FileSettings {
                 (key.set)(config, *value);
             }
         }
+        if let (Some(g), false) = (&self.sizes, skip("psd")) {
+            config.sizes = Sizes::Given(g.clone());
+        }
+    }
+
+    /// Whether the file has a `[sizes]` table.
+    pub fn has_sizes(&self) -> bool {
+        self.sizes.is_some()
     }
 }
 
@@ -93,6 +104,10 @@ pub fn parse(text: &str, file: &Path) -> Result<FileSettings, InputError> {
     let mut record = false;
     for (name, value) in &table {
         match value {
+            toml::Value::Table(t) if name == "sizes" => {
+                settings.sizes =
+                    Some(sizes_table(t).map_err(|m| at(line_of(text, "", name), m))?);
+            }
             toml::Value::Table(t) if SECTIONS.contains(&name.as_str()) => {
                 for (k, v) in t {
                     settings
@@ -104,7 +119,7 @@ pub fn parse(text: &str, file: &Path) -> Result<FileSettings, InputError> {
                 return Err(at(
                     line_of(text, "", name),
                     format!(
-                    "unknown section [{name}] (allowed: [physics], [numerics], [stop], [relax])"
+                    "unknown section [{name}] (allowed: [physics], [numerics], [stop], [relax], [sizes])"
                 ),
                 ))
             }
@@ -169,6 +184,106 @@ fn entry(section: &str, name: &str, value: &toml::Value) -> Result<(&'static Key
     Ok((key, v))
 }
 
+/// The `[sizes]` table: `source`, `diameters` and `volume_fractions` (arrays of numbers), and
+/// the discretisation's errors.
+fn sizes_table(t: &toml::Table) -> Result<GivenSizes, String> {
+    let numbers = |name: &str| -> Result<Vec<f64>, String> {
+        match t.get(name) {
+            Some(toml::Value::Array(a)) => a
+                .iter()
+                .map(|v| match v {
+                    toml::Value::Float(f) => Ok(*f),
+                    toml::Value::Integer(i) => Ok(*i as f64),
+                    other => Err(format!("[sizes] `{name}` holds {other}, not a number")),
+                })
+                .collect(),
+            _ => Err(format!("[sizes] needs `{name}`, an array of numbers")),
+        }
+    };
+    let number = |name: &str| match t.get(name) {
+        Some(toml::Value::Float(f)) => Ok(*f),
+        Some(toml::Value::Integer(i)) => Ok(*i as f64),
+        _ => Err(format!("[sizes] needs `{name}`, a number")),
+    };
+    for k in t.keys() {
+        if !SIZES_KEYS.contains(&k.as_str()) {
+            return Err(format!(
+                "unknown key `{k}` in [sizes] (allowed: {})",
+                SIZES_KEYS.join(", ")
+            ));
+        }
+    }
+    Ok(GivenSizes {
+        source: match t.get("source") {
+            Some(toml::Value::String(s)) => s.clone(),
+            _ => return Err("[sizes] needs `source`, a string".into()),
+        },
+        diameters: numbers("diameters")?,
+        volume_fractions: numbers("volume_fractions")?,
+        cumulative_error: number("cumulative_error")?,
+        sauter_error: number("sauter_error")?,
+        left_out: number("left_out")?,
+    })
+}
+
+/// The keys of `[sizes]`, in file order.
+const SIZES_KEYS: [&str; 6] = [
+    "source",
+    "diameters",
+    "volume_fractions",
+    "cumulative_error",
+    "sauter_error",
+    "left_out",
+];
+
+/// `[sizes]` as TOML (comments when `comments`).
+fn render_sizes(g: &GivenSizes, comments: bool) -> String {
+    let array = |v: &[f64]| {
+        let items: Vec<String> = v.iter().map(|x| toml_value(Value::Real(*x))).collect();
+        format!("[{}]", items.join(", "))
+    };
+    let mut s = String::from("\n[sizes]\n");
+    let lines = [
+        (
+            "The requested distribution (--psd).",
+            "source",
+            toml::Value::String(g.source.clone()).to_string(),
+        ),
+        (
+            "Class diameters in d_min (the largest is alpha).",
+            "diameters",
+            array(&g.diameters),
+        ),
+        (
+            "Requested volume fraction of each class.",
+            "volume_fractions",
+            array(&g.volume_fractions),
+        ),
+        (
+            "Largest gap between the requested and the packing's cumulative volume curve.",
+            "cumulative_error",
+            toml_value(Value::Real(g.cumulative_error)),
+        ),
+        (
+            "Relative error of the packing's Sauter diameter d32.",
+            "sauter_error",
+            toml_value(Value::Real(g.sauter_error)),
+        ),
+        (
+            "Fraction of the request outside its range, left out.",
+            "left_out",
+            toml_value(Value::Real(g.left_out)),
+        ),
+    ];
+    for (help, name, value) in lines {
+        if comments {
+            s.push_str(&format!("# {help}\n"));
+        }
+        s.push_str(&format!("{name} = {value}\n"));
+    }
+    s
+}
+
 /// Reads and parses the configuration file at `path`.
 pub fn read(path: &Path) -> Result<FileSettings, InputError> {
     let text = std::fs::read_to_string(path)
@@ -207,6 +322,9 @@ fn render(config: &RunConfig, comments: bool) -> String {
             ));
         }
     }
+    if let Sizes::Given(g) = &config.sizes {
+        s.push_str(&render_sizes(g, comments));
+    }
     s
 }
 
@@ -238,6 +356,13 @@ pub fn differences(old: &RunConfig, new: &RunConfig) -> Vec<String> {
             };
             (a.bits() != b.bits()).then(|| format!("{name} {} -> {}", shown(a), shown(b)))
         })
+        .chain((old.sizes != new.sizes).then(|| {
+            let of = |s: &Sizes| match s {
+                Sizes::Paper => "the paper's".to_string(),
+                Sizes::Given(g) => format!("--psd {} ({} classes)", g.source, g.diameters.len()),
+            };
+            format!("sizes {} -> {}", of(&old.sizes), of(&new.sizes))
+        }))
         .collect()
 }
 
@@ -259,6 +384,14 @@ mod tests {
         c.stop.max_steps = 123_456_789;
         c.stop.ke_tol = 1e-300;
         c.init_fnv = 77;
+        c.sizes = Sizes::Given(GivenSizes {
+            source: "sieve \"A\".csv".into(),
+            diameters: vec![1.0, 1.0 / 3.0 + 1.0, 3.7],
+            volume_fractions: vec![0.1, 0.2, 0.7],
+            cumulative_error: 0.1 + 0.2,
+            sauter_error: -1e-3,
+            left_out: 0.0,
+        });
         let text = write(&c);
         let f = parse(&text, Path::new("c.toml")).expect("parse");
         let mut back = base();

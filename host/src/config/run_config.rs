@@ -7,6 +7,7 @@ use crate::io::checkpoint::JobId;
 use crate::protocol::{Method, RelaxSettings, StopCriterion};
 use crate::setup::packing::Numerics;
 use crate::setup::physics::Physics;
+use crate::setup::sizes::Sizes;
 
 /// Inputs of one packing.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,6 +31,9 @@ pub struct RunConfig {
     /// FNV-1a of that file's bytes, 52 bits (0 = no file): the configuration records which
     /// state it started from, so a rerun can check it is given the same one.
     pub init_fnv: u64,
+    /// The size classes: the paper's for `alpha`, or a requested distribution's (`--psd`,
+    /// whose size ratio is then `alpha`).
+    pub sizes: Sizes,
 }
 
 impl Default for RunConfig {
@@ -45,6 +49,7 @@ impl Default for RunConfig {
             relax: RelaxSettings::default(),
             init: None,
             init_fnv: 0,
+            sizes: Sizes::Paper,
         }
     }
 }
@@ -61,6 +66,7 @@ impl RunConfig {
     pub fn setup(&self) -> Result<crate::setup::packing::Packing, crate::error::InputError> {
         crate::setup::packing::setup(
             &self.physics,
+            &self.sizes,
             self.alpha,
             self.particles,
             self.seed,
@@ -114,6 +120,14 @@ impl RunConfig {
                 _ => {}
             }
             h.add(key.name, (key.get)(self).bits());
+        }
+        // The paper's classes follow from alpha (a job's hash is the one it had before
+        // requested distributions existed); a requested one adds its classes.
+        if let Sizes::Given(g) = &self.sizes {
+            for (d, v) in g.diameters.iter().zip(&g.volume_fractions) {
+                h.add("psd_diameter", d.to_bits());
+                h.add("psd_volume_fraction", v.to_bits());
+            }
         }
         let job = h.finish();
         JobId {
@@ -249,6 +263,26 @@ mod tests {
                 assert_eq!(other == id, method == Method::Damped, "{name}");
             }
         }
+        let mut given = RunConfig::default();
+        let sizes = |d: f64| {
+            Sizes::Given(crate::setup::sizes::GivenSizes {
+                source: "test".into(),
+                diameters: vec![1.0, d],
+                volume_fractions: vec![0.5, 0.5],
+                cumulative_error: 0.0,
+                sauter_error: 0.0,
+                left_out: 0.0,
+            })
+        };
+        given.sizes = sizes(2.0);
+        let id = given.identity();
+        assert_ne!(id, RunConfig::default().identity());
+        given.sizes = sizes(2.5);
+        assert_ne!(
+            given.identity(),
+            id,
+            "a requested distribution's classes are in the job"
+        );
         let (mut damped, fire) = (RunConfig::default(), RunConfig::default());
         damped.relax.method = Method::Damped;
         assert_ne!(damped.identity().job, fire.identity().job);

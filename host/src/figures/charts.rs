@@ -21,6 +21,8 @@ pub struct Series {
     pub reference: bool,
     /// Markers only, each with its label beside it (empty labels = a line through them).
     pub labels: Vec<String>,
+    /// A marker at every point (off for dense curves such as profiles).
+    pub markers: bool,
 }
 
 impl Series {
@@ -32,6 +34,15 @@ impl Series {
             errors: Vec::new(),
             reference: false,
             labels: Vec::new(),
+            markers: true,
+        }
+    }
+
+    /// A plain line without markers, for dense curves.
+    pub fn curve(name: impl Into<String>, points: Vec<(f64, f64)>) -> Series {
+        Series {
+            markers: false,
+            ..Series::new(name, points)
         }
     }
 
@@ -187,18 +198,24 @@ where
                 .legend(move |(x, y)| Circle::new((x + 9, y), 3, color.filled()));
             continue;
         }
-        chart
+        let drawn = chart
             .draw_series(LineSeries::new(s.points.iter().copied(), style))
             .map_err(|e| e.to_string())?
-            .label(s.name.as_str())
-            .legend(move |(x, y)| {
+            .label(s.name.as_str());
+        if s.markers {
+            drawn.legend(move |(x, y)| {
                 EmptyElement::at((x, y))
                     + PathElement::new(vec![(0, 0), (18, 0)], style)
                     + Circle::new((9, 0), 3, color.filled())
             });
-        chart
-            .draw_series(s.points.iter().map(|&p| Circle::new(p, 3, color.filled())))
-            .map_err(|e| e.to_string())?;
+        } else {
+            drawn.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+        }
+        if s.markers {
+            chart
+                .draw_series(s.points.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                .map_err(|e| e.to_string())?;
+        }
         if !s.errors.is_empty() {
             chart
                 .draw_series(s.points.iter().zip(&s.errors).map(|(&(x, y), &e)| {

@@ -91,6 +91,7 @@ fn fig3(summary: &[SummaryRow]) -> Result<String, String> {
             },
             reference: false,
             labels: Vec::new(),
+            markers: true,
         });
     }
     let mut paper = Series::new("paper (Φ 0.643 at α 1 to 0.71 at α 5)", PAPER_PHI.to_vec());
@@ -258,6 +259,80 @@ fn packing_data(dir: &Path) -> Result<(Vec<Sphere>, Vec<Bond>), TableError> {
     Ok((spheres, bonds))
 }
 
+/// A drawn chart's SVG, or why it could not be drawn.
+type Drawn = Result<String, String>;
+
+/// Slabs of Φ(z) drawn next to each wall, in `d_max` (the layering; the bulk beyond is flat).
+const PROFILE_REACH_DMAX: f64 = 8.0;
+
+/// A packing's structure charts, from its `phi_profile.csv` and `rdf.csv` when present:
+/// Φ against the distance from each wall (`fig8_phi_profile_<dir>.svg`) and g(r) of the bulk
+/// window (`fig9_rdf_<dir>.svg`), lengths in `d_min`.
+fn structure_charts(dir: &Path, name: &str) -> Result<Vec<(String, Drawn)>, TableError> {
+    let mut charts = Vec::new();
+    let profile = dir.join("phi_profile.csv");
+    if profile.exists() {
+        let t = Table::read(&profile)?;
+        let (lo, hi, top_lo, top_hi, phi) = (
+            t.numbers("z_lo")?,
+            t.numbers("z_hi")?,
+            t.numbers("from_top_lo")?,
+            t.numbers("from_top_hi")?,
+            t.numbers("phi")?,
+        );
+        let d_max = Table::read(&dir.join("particles.csv"))
+            .and_then(|p| p.numbers("d_r"))
+            .map(|d| d.iter().copied().fold(1.0, f64::max))
+            .unwrap_or(1.0);
+        let reach = PROFILE_REACH_DMAX * d_max;
+        let side = |a: &[f64], b: &[f64]| -> Vec<(f64, f64)> {
+            let mut v: Vec<(f64, f64)> = (0..phi.len())
+                .map(|k| (0.5 * (a[k] + b[k]), phi[k]))
+                .filter(|p| p.0 <= reach)
+                .collect();
+            v.sort_by(|x, y| x.0.total_cmp(&y.0));
+            v
+        };
+        let series = [
+            Series::curve("from the bottom wall", side(&lo, &hi)),
+            Series::curve("from the top wall", side(&top_hi, &top_lo)),
+        ];
+        let title = format!("{name}: packing fraction next to the walls");
+        let axes = Axes {
+            title: &title,
+            x: "distance from the wall / d_min",
+            y: "Φ of a slab 0.1 d_min thick",
+            log: (false, false),
+            legend: SeriesLabelPosition::LowerRight,
+        };
+        charts.push((
+            format!("fig8_phi_profile_{name}.svg"),
+            line_chart(&axes, &series),
+        ));
+    }
+    let rdf = dir.join("rdf.csv");
+    if rdf.exists() {
+        let t = Table::read(&rdf)?;
+        let (lo, hi, g) = (t.numbers("r_lo")?, t.numbers("r_hi")?, t.numbers("g")?);
+        let points = (0..g.len())
+            .map(|k| (0.5 * (lo[k] + hi[k]), g[k]))
+            .collect();
+        let title = format!("{name}: radial distribution of the bulk window");
+        let axes = Axes {
+            title: &title,
+            x: "r / d_min",
+            y: "g(r)",
+            log: (false, false),
+            legend: SeriesLabelPosition::UpperRight,
+        };
+        charts.push((
+            format!("fig9_rdf_{name}.svg"),
+            line_chart(&axes, &[Series::curve("g(r)", points)]),
+        ));
+    }
+    Ok(charts)
+}
+
 /// Draws every figure the files in `dir` allow into `dir/figures/` and returns their paths.
 /// Figs. 3, 4, 5 and 7 need `summary.csv`, `connectivity.csv` and
 /// `connectivity_by_size.csv`; the per-packing pictures need `alpha-*/particles.csv` (and
@@ -293,7 +368,7 @@ pub fn draw_all(dir: &Path, pdc_alpha: Option<f64>) -> Result<Vec<PathBuf>, Tabl
             p.is_dir()
                 && p.file_name()
                     .and_then(|n| n.to_str())
-                    .is_some_and(|n| n.starts_with("alpha-"))
+                    .is_some_and(|n| n.starts_with("alpha-") || n.starts_with("psd"))
                 && p.join("particles.csv").exists()
         })
         .collect();
@@ -304,6 +379,9 @@ pub fn draw_all(dir: &Path, pdc_alpha: Option<f64>) -> Result<Vec<PathBuf>, Tabl
             .and_then(|n| n.to_str())
             .unwrap_or("alpha")
             .to_string();
+        for (file, svg) in structure_charts(&p, &name)? {
+            drawn.push((out.join(file), svg));
+        }
         let (spheres, bonds) = packing_data(&p)?;
         let title = format!("{name}: slice through the middle (grey ∝ size)");
         drawn.push((

@@ -368,6 +368,7 @@ mod tests {
     fn packing() -> Packing {
         crate::setup::packing::setup(
             &crate::setup::physics::Physics::default(),
+            &crate::setup::sizes::Sizes::Paper,
             1.0,
             40,
             1,

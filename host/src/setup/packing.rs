@@ -3,8 +3,9 @@
 use crate::engine::simulation::Simulation;
 use crate::error::{show, InputError};
 pub use crate::setup::numerics::Numerics;
-use crate::setup::physics::{class_counts, np_min, validate_alpha, Physics, Reduced};
+use crate::setup::physics::{validate_alpha, Physics, Reduced};
 use crate::setup::placement;
+use crate::setup::sizes::Sizes;
 use polypack_core::{Force, Length, Model, ModelSpec, Ratio, TopWall};
 
 /// Packing fraction the final packing is assumed to reach when sizing a cubic box.
@@ -192,17 +193,21 @@ impl Packing {
     }
 }
 
-/// Checks the particle number against Table 1 (`force` overrides).
-pub fn check_particles(alpha: f64, n: usize, force: bool) -> Result<(), InputError> {
+/// Checks the particle number against Table 1's rule (`force` overrides).
+pub fn check_particles(sizes: &Sizes, alpha: f64, n: usize, force: bool) -> Result<(), InputError> {
     if n == 0 {
         return Err(InputError(
             "--particles = 0 is not allowed: must be at least 1".into(),
         ));
     }
-    if let Some(min) = np_min(alpha) {
+    if let Some(min) = sizes.fewest_particles(alpha) {
         if n < min && !force {
+            let of = match sizes {
+                Sizes::Paper => format!("N_p^min = {min} for alpha = {alpha}"),
+                Sizes::Given(g) => format!("{min} for --psd {}", g.source),
+            };
             return Err(InputError(format!(
-                "--particles = {n} is below N_p^min = {min} for alpha = {alpha} (50 particles in the largest class, paper's Table 1); use --force to run anyway"
+                "--particles = {n} is below {of} (50 particles in the largest class, paper's Table 1); use --force to run anyway"
             )));
         }
     }
@@ -265,6 +270,7 @@ fn fixed<T: fixed::traits::Fixed>(name: &str, v: f64) -> Result<T, InputError> {
 /// the core model and a random gas at `gas_fraction`.
 pub fn setup(
     physics: &Physics,
+    sizes: &Sizes,
     alpha: f64,
     n: usize,
     seed: u64,
@@ -273,8 +279,9 @@ pub fn setup(
     validate_alpha(alpha)?;
     physics.validate()?;
     num.validate()?;
-    let reduced = Reduced::new(physics, alpha);
-    let counts = class_counts(alpha, n);
+    sizes.validate()?;
+    let reduced = Reduced::new(physics, alpha, sizes.diameters(alpha));
+    let counts = sizes.counts(alpha, n);
     let d = &reduced.diameters;
     let masses: Vec<f64> = d.iter().map(|d| d * d * d).collect();
     let vol: f64 = counts

@@ -147,11 +147,18 @@ pub fn np_min(alpha: f64) -> Option<usize> {
     (alpha > 1.0).then(|| min_class_counts(alpha).iter().sum())
 }
 
-/// Splits `n` particles over the classes in proportion to `d_i^-3` (equal volume per class),
-/// by largest remainder so the total is exact; ties go to the smaller class index.
+/// Splits `n` particles over the paper's classes in proportion to `d_i^-3` (equal volume
+/// per class).
 pub fn class_counts(alpha: f64, n: usize) -> Vec<usize> {
     let d = class_diameters(alpha);
-    let w: Vec<f64> = d.iter().map(|d| 1.0 / (d * d * d)).collect();
+    split_counts(&d, &vec![1.0; d.len()], n)
+}
+
+/// Splits `n` particles over classes of diameters `d` and volume weights `v`, in proportion
+/// to `v_i d_i^-3`, by largest remainder so the total is exact; ties go to the smaller class
+/// index.
+pub fn split_counts(d: &[f64], v: &[f64], n: usize) -> Vec<usize> {
+    let w: Vec<f64> = d.iter().zip(v).map(|(d, v)| v / (d * d * d)).collect();
     let total: f64 = w.iter().sum();
     let exact: Vec<f64> = w.iter().map(|w| n as f64 * w / total).collect();
     let mut counts: Vec<usize> = exact.iter().map(|e| libm::floor(*e) as usize).collect();
@@ -190,8 +197,8 @@ pub struct Reduced {
 }
 
 impl Reduced {
-    /// Reduction of `physics` for size ratio `alpha`.
-    pub fn new(physics: &Physics, alpha: f64) -> Reduced {
+    /// Reduction of `physics` for classes of `diameters` (in `d_min`, the largest `alpha`).
+    pub fn new(physics: &Physics, alpha: f64, diameters: Vec<f64>) -> Reduced {
         let d_min = physics.d_max / alpha;
         let m_min = physics.density * std::f64::consts::PI / 6.0 * d_min * d_min * d_min;
         let time = libm::sqrt(m_min / physics.stiffness);
@@ -201,7 +208,7 @@ impl Reduced {
             time,
             damping: physics.damping / libm::sqrt(physics.stiffness * m_min),
             stress: physics.stress * d_min / physics.stiffness,
-            diameters: class_diameters(alpha),
+            diameters,
         }
     }
 

@@ -54,13 +54,17 @@ pub struct Sweep {
     pub whole: Option<SweepRecord>,
 }
 
-/// Directory of one packing: `alpha-<α>` when the sweep has one seed, else
-/// `alpha-<α>-seed-<s>`.
+/// Directory of one packing: `alpha-<α>` (`psd` for a requested size distribution) when the
+/// sweep has one seed, else with `-seed-<s>` appended.
 pub fn packing_dir(out: &Path, cfg: &RunConfig, several_seeds: bool) -> PathBuf {
+    let sizes = match cfg.sizes {
+        crate::setup::sizes::Sizes::Paper => format!("alpha-{}", cfg.alpha),
+        crate::setup::sizes::Sizes::Given(_) => "psd".to_string(),
+    };
     if several_seeds {
-        out.join(format!("alpha-{}-seed-{}", cfg.alpha, cfg.seed))
+        out.join(format!("{sizes}-seed-{}", cfg.seed))
     } else {
-        out.join(format!("alpha-{}", cfg.alpha))
+        out.join(sizes)
     }
 }
 
@@ -136,7 +140,8 @@ impl Sweep {
             j.numerics.validate()?;
             j.stop.validate()?;
             j.relax.validate()?;
-            check_particles(j.alpha, j.particles, self.force)?;
+            j.sizes.validate()?;
+            check_particles(&j.sizes, j.alpha, j.particles, self.force)?;
         }
         let concurrent = threads.min(self.jobs.len()).max(1);
         let largest = self.jobs.iter().map(|j| j.particles).max().unwrap_or(0);
@@ -272,6 +277,14 @@ impl Sweep {
         fs::create_dir_all(dir).map_err(io)?;
         atomic::write(&dir.join("config.toml"), cfg.to_toml().as_bytes()).map_err(io)?;
         let mut p = cfg.prepare()?;
+        if let crate::setup::sizes::Sizes::Given(g) = &cfg.sizes {
+            reporter.note(&format!(
+                "alpha {} seed {}: {}",
+                cfg.alpha,
+                cfg.seed,
+                crate::setup::sizes::describe(g, cfg.physics.d_max)
+            ));
+        }
         p.sim.share_threads(share);
         let id = cfg.identity();
         let mut watch = Watch::default();

@@ -62,7 +62,7 @@ pub fn load_packing(dir: &Path) -> Result<(RunConfig, crate::setup::packing::Pac
             dir.display()
         )));
     }
-    check_particles(cfg.alpha, cfg.particles, true)?;
+    check_particles(&cfg.sizes, cfg.alpha, cfg.particles, true)?;
     check_memory(cfg.particles, 1, 1)?;
     let mut p = cfg.setup()?;
     let ckpt = dir.join("checkpoint.bin");
