@@ -43,9 +43,10 @@ pub struct Common {
     #[arg(long)]
     pub init: Option<PathBuf>,
     /// Size distribution instead of the paper's uniform-in-volume one over --alpha: a CSV
-    /// curve (diameter_m|mm|um|relative, cumulative_number|volume|mass[_percent]) or
-    /// lognormal:d50=D,sigma=S[,basis=volume|number|mass][,lo=Q][,hi=Q] (d50 in m); split into
-    /// --psd-classes classes of equal volume. A curve in metres sets --d-max.
+    /// curve (columns diameter_m, _mm, _um or _relative and cumulative_number, _volume or
+    /// _mass, optionally _percent) or lognormal:d50=D,sigma=S with optional basis=volume,
+    /// number or mass and cut quantiles lo=Q, hi=Q (d50 in m); split into --psd-classes
+    /// classes of equal volume. A curve in metres sets --d-max.
     #[arg(long, value_name = "FILE.csv|lognormal:...")]
     pub psd: Option<String>,
     /// Classes a --psd distribution is split into (1 to 16).

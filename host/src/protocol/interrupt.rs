@@ -12,6 +12,21 @@ pub fn requested() -> bool {
     REQUESTED.get().is_some_and(|f| f.load(Ordering::Relaxed))
 }
 
+/// Asks the running packings to stop at their next check, as a signal does (for a host
+/// that handles signals itself, as the Python package does with Ctrl-C).
+pub fn request_stop() {
+    REQUESTED
+        .get_or_init(|| Arc::new(AtomicBool::new(false)))
+        .store(true, Ordering::Relaxed);
+}
+
+/// Withdraws a stop request, so that the next command runs.
+pub fn clear() {
+    if let Some(flag) = REQUESTED.get() {
+        flag.store(false, Ordering::Relaxed);
+    }
+}
+
 /// Installs the handlers (the `host` binary does, before it runs a command). Without them,
 /// as in tests that call `cli::execute` directly, signals keep their default action.
 pub fn install() -> std::io::Result<()> {
