@@ -77,6 +77,7 @@
 extern crate std;
 
 pub mod classes;
+pub mod contact_law;
 pub mod contacts;
 pub mod drift;
 pub mod error;
@@ -85,7 +86,6 @@ pub mod hash;
 pub mod image;
 pub mod model;
 pub mod neighbor;
-mod overlap;
 pub mod pair;
 pub mod state;
 pub mod step;

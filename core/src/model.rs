@@ -60,8 +60,8 @@ pub struct Model {
     pub(crate) radius: [i64; MAX_CLASSES],
     /// `(R_i + R_j)^2`, raw, twice the Length fraction.
     pub(crate) contact2: [[u128; MAX_CLASSES]; MAX_CLASSES],
-    /// `1/S` and `1/2S` of each class pair, for the overlap series.
-    pub(crate) pair_inverse: [[crate::overlap::PairInverse; MAX_CLASSES]; MAX_CLASSES],
+    /// The contact law's constants of each class pair.
+    pub(crate) pair_law: [[crate::contact_law::PairLaw; MAX_CLASSES]; MAX_CLASSES],
     /// `(R_i + R_j + skin)^2`, raw, twice the Length fraction.
     pub(crate) cutoff2: [[u128; MAX_CLASSES]; MAX_CLASSES],
     /// `dt / m`, raw Q.60.
@@ -199,7 +199,7 @@ impl Model {
             radius: [0; MAX_CLASSES],
             contact2: [[0; MAX_CLASSES]; MAX_CLASSES],
             cutoff2: [[0; MAX_CLASSES]; MAX_CLASSES],
-            pair_inverse: [[crate::overlap::PairInverse::default(); MAX_CLASSES]; MAX_CLASSES],
+            pair_law: [[crate::contact_law::PairLaw::default(); MAX_CLASSES]; MAX_CLASSES],
             kick: [0; MAX_CLASSES],
             mass: [0; MAX_CLASSES],
             damp_pair: [[0; MAX_CLASSES]; MAX_CLASSES],
@@ -272,10 +272,14 @@ impl Model {
                 let s = (m.radius[a] + m.radius[b]) as i128;
                 let sc = s + skin as i128;
                 m.contact2[a][b] = (s * s) as u128;
-                m.pair_inverse[a][b] = crate::overlap::PairInverse::new(s as i64);
                 m.cutoff2[a][b] = (sc * sc) as u128;
                 let (ma, mb) = (spec.masses[a].to_bits(), spec.masses[b].to_bits());
                 m.coef_pair[a][b] = coef(m_eff(ma, mb));
+                m.pair_law[a][b] = crate::contact_law::PairLaw::new(s as i64, m.coef_pair[a][b])
+                    .ok_or(invalid(
+                        "damping",
+                        "at most ~2^44 per (R_i + R_j)^2 of each pair, reduced",
+                    ))?;
                 // Summed in a fixed order so the table is exactly symmetric.
                 let (lo, hi) = if a <= b { (ma, mb) } else { (mb, ma) };
                 m.damp_pair[a][b] = term(m.coef_pair[a][b], &[lo, hi])?;

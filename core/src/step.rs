@@ -25,11 +25,11 @@
 //! With `c_n = 0` none of this work is done (a separate monomorphised kernel).
 
 use crate::classes::ClassMap;
+use crate::contact_law;
 use crate::error::{Body, Buffer, Error};
 use crate::image::{self, listed_separation};
 use crate::model::Model;
 use crate::neighbor::NeighborList;
-use crate::overlap::overlap_and_inverse;
 use crate::pair::norm2;
 use crate::state::State;
 use crate::sums::{checked_sum, ForceSums, SliceSums};
@@ -339,16 +339,16 @@ where
             if r2 >= model.contact2[ci][cj] {
                 continue;
             }
-            let s = ri + model.radius[cj];
-            let (delta, inv) =
-                overlap_and_inverse(s, model.contact2[ci][cj], r2, model.pair_inverse[ci][cj]);
-            if 2 * delta > s {
+            // r < S/2, an overlap of more than half the contact distance: refused.
+            if r2 << 2 < model.contact2[ci][cj] {
                 return Err(Error::ExcessiveOverlap {
                     i,
                     with: Body::Particle(j),
                 });
             }
-            let mut f = delta << ELASTIC_SHIFT;
+            let law = &model.pair_law[ci][cj];
+            let q = law.q(r2);
+            let mut g = q as i128;
             if DAMPED {
                 let vj = vel.at(j);
                 // |v| <= speed limit < 2^61, so differences fit an i64 and each product is a
@@ -357,22 +357,17 @@ where
                 for k in 0..3 {
                     dot += (vj[k].to_bits() - vi[k]) as i128 * d[k] as i128;
                 }
-                // Normal relative speed, separating positive.
                 let dot =
                     i64::try_from(dot >> LENGTH_FRAC).map_err(|_| overflow("normal speed", i))?;
-                let vn = ((dot as i128 * inv as i128) >> 31) as i64;
-                let c = model.coef_pair[ci][cj];
-                let fd = mul_round(c, vn, DASHPOT_SHIFT);
-                let total = f as i128 - fd;
-                if total <= 0 {
+                g -= law.dashpot(dot, q).ok_or(overflow("dashpot force", i))?;
+                if g <= 0 {
                     continue;
                 }
-                f = i64::try_from(total).map_err(|_| overflow("contact force", i))?;
                 let b = model.damp_pair[ci][cj];
                 bi += b;
                 sums.add_damp(j, b)?;
             }
-            let fv = force_vector(mul_round(f, inv, 31), &d, i)?;
+            let fv = contact_law::force_vector(g, &d).ok_or(overflow("contact force", i))?;
             for k in 0..3 {
                 fi[k] = fi[k].checked_sub(fv[k]).ok_or(overflow("force sum", i))?;
             }
@@ -429,29 +424,6 @@ where
         }
     }
     Ok((wall_f, wall_b))
-}
-
-/// Below this `q = f / r`, every `q · d_k` of a pair in contact fits an i64: `|d_k| < r <
-/// R_i + R_j ≤ 2^13 d_min` (radii are at most 2^12 d_min), i.e. below 2^53 raw, and
-/// `2^50 · 2^53 >> LENGTH_FRAC < 2^63`. Checking `q` once spares three checked conversions per
-/// contact (about a tenth of the kernel's instructions).
-const Q_EXACT: i128 = 1 << 50;
-
-/// The force on `j` from `i` along the separation `d`, `q · d` (raw Force), with `q` the
-/// force divided by the distance.
-#[inline(always)]
-fn force_vector(q: i128, d: &[i64; 3], i: usize) -> Result<[i64; 3], Error> {
-    if (0..Q_EXACT).contains(&q) {
-        let q = q as i64;
-        return Ok(d.map(|dk| mul_round(q, dk, LENGTH_FRAC) as i64));
-    }
-    let q = i64::try_from(q).map_err(|_| overflow("force / r", i))?;
-    let mut fv = [0i64; 3];
-    for k in 0..3 {
-        fv[k] = i64::try_from(mul_round(q, d[k], LENGTH_FRAC))
-            .map_err(|_| overflow("contact force", i))?;
-    }
-    Ok(fv)
 }
 
 /// `dv / (1 + b)` with `b` the raw Q32.32 dashpot sum, rounded to nearest.

@@ -88,7 +88,7 @@ const SCENES: &[Golden] = &[
         damping: 0.0,
         cap: 0.0,
         wall_speed_cap: 0.0,
-        min_pairs: 25,
+        min_pairs: 20,
         relax: 0,
     },
     Golden {

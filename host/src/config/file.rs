@@ -19,6 +19,7 @@ const BEFORE_THE_KEY: &[(&str, &str, Value)] = &[
     ("stop", "settle_drag", Value::Real(0.0)),
     ("stop", "wall_tol", Value::Real(0.0)),
     ("relax", "relax", Value::Name("damped")),
+    ("", "contact_law", Value::Count(1)),
 ];
 
 /// The settings of one file, and which keys it set.

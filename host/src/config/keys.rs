@@ -52,7 +52,8 @@ pub struct Key {
     /// Its name in the file; its flag is `--` and the name with `-` for `_`.
     pub name: &'static str,
     /// Its flag without the leading `--`, shared by `run`, `sweep` and `convergence`; empty
-    /// for α and the seed (each subcommand's own) and `init_fnv` (from `--init`).
+    /// for α and the seed (each subcommand's own), `init_fnv` (from `--init`) and
+    /// `contact_law` (the build's).
     pub flag: &'static str,
     /// What it means (the flag's help and the comment in `host config --default`).
     pub help: &'static str,
@@ -154,6 +155,7 @@ pub const KEYS: &[Key] = &[
     key!("", "particles", "particles", count usize, Compaction, "Number of particles per packing.", |c| c.particles),
     key!("", "seed", "", count u64, Compaction, "Placement seed.", |c| c.seed),
     key!("", "init_fnv", "", count u64, Compaction, "Hash of the --init file the packing started from (0 = a random gas).", |c| c.init_fnv),
+    key!("", "contact_law", "", count u64, Compaction, "Version of the contact law's arithmetic the packing was computed with (this build's only).", |c| c.contact_law),
     key!("physics", "kn", "kn", real, Compaction, "Normal stiffness k_n, N/m.", |c| c.physics.stiffness),
     key!("physics", "cn", "cn", real, Compaction, "Normal damping c_n, kg/s.", |c| c.physics.damping),
     key!("physics", "density", "density", real, Compaction, "Particle density, kg/m^3.", |c| c.physics.density),

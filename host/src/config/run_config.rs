@@ -31,6 +31,9 @@ pub struct RunConfig {
     /// FNV-1a of that file's bytes, 52 bits (0 = no file): the configuration records which
     /// state it started from, so a rerun can check it is given the same one.
     pub init_fnv: u64,
+    /// The contact law's version ([`polypack_core::contact_law::VERSION`] for a job this
+    /// build can compute; an older record's differs).
+    pub contact_law: u64,
     /// The size classes: the paper's for `alpha`, or a requested distribution's (`--psd`,
     /// whose size ratio is then `alpha`).
     pub sizes: Sizes,
@@ -50,6 +53,7 @@ impl Default for RunConfig {
             init: None,
             init_fnv: 0,
             sizes: Sizes::Paper,
+            contact_law: polypack_core::contact_law::VERSION,
         }
     }
 }
@@ -197,6 +201,7 @@ mod tests {
             ("particles", |c| c.particles += 1),
             ("seed", |c| c.seed += 1),
             ("init_fnv", |c| c.init_fnv = 5),
+            ("contact_law", |c| c.contact_law = 1),
             ("kn", |c| c.physics.stiffness *= 2.0),
             ("cn", |c| c.physics.damping *= 2.0),
             ("density", |c| c.physics.density *= 2.0),

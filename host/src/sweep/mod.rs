@@ -141,6 +141,13 @@ impl Sweep {
             j.stop.validate()?;
             j.relax.validate()?;
             j.sizes.validate()?;
+            if j.contact_law != polypack_core::contact_law::VERSION {
+                return Err(InputError(format!(
+                    "contact_law = {} is not allowed: this build computes contact law {} only (the configuration is the record of an older build; to compute its packing with this one, set contact_law = {1} in it)",
+                    j.contact_law,
+                    polypack_core::contact_law::VERSION
+                )));
+            }
             check_particles(&j.sizes, j.alpha, j.particles, self.force)?;
         }
         let concurrent = threads.min(self.jobs.len()).max(1);

@@ -210,7 +210,9 @@ fn volume_at_points(d: &[f64], f: &[f64], basis: Basis) -> Vec<f64> {
     let mut acc = vec![0.0];
     for k in 0..d.len() - 1 {
         let slope = (f[k + 1] - f[k]) / libm::log(d[k + 1] / d[k]);
-        let v = slope * (d[k + 1].powi(3) - d[k].powi(3)) / 3.0;
+        // Products, not `powi`: IEEE multiplication is the same on every platform.
+        let cube = |x: f64| x * x * x;
+        let v = slope * (cube(d[k + 1]) - cube(d[k])) / 3.0;
         acc.push(acc[k] + v);
     }
     let total = acc[acc.len() - 1];

@@ -1,0 +1,328 @@
+//! The normal contact law of a pair, as the force per unit separation `G`: the force on `j`
+//! from `i` is `G (x_j − x_i)`.
+//!
+//! With `S = R_i + R_j`, `r = |x_j − x_i| < S` and `q = S/r − 1`, the elastic force
+//! `k (S − r)` along the unit normal is `k q (x_j − x_i)`: no square root and no division
+//! if `q` comes from `r²`. With `u = (S² − r²)/S²`,
+//! `S/r = (1 − u)^(−1/2) = Σ C(2k, k)/4^k u^k`, so
+//! `q = u/2 + 3u²/8 + 5u³/16 + 35u⁴/128 + 63u⁵/256 + 231u⁶/1024 + 429u⁷/2048 + …`;
+//! for `u ≤ 2⁻⁶` (overlaps below ~0.8 % of `S`, the nearly rigid regime) these seven terms
+//! leave less than `6435/32768 · 2⁻⁴⁸ < 2⁻⁵⁰` out: a 64th of a force unit at `S = 16 d_min`.
+//! Beyond, a cold path takes the exact integer square root and one division.
+//!
+//! The dashpot's `c δ̇` along the normal is `c (v·d) / r²` per unit separation, and
+//! `S²/r² = (1 + q)²` exactly, so it is `(c/S²) (v·d) (1 + q)²`: per class pair one
+//! normalised `c/S²`.
+//!
+//! `u`, `q` and `G` are Q.64 (64 fractional bits): a product of two is the high word of one
+//! 64×64 multiply, truncated (seven truncations put `q` at most 2⁻⁶¹ low, a thousandth of a
+//! force unit); the force vector is rounded to nearest.
+
+use crate::units::{FORCE_FRAC, LENGTH_FRAC};
+
+/// The version of this contact law's arithmetic, as packings record it: a trajectory's bits
+/// depend on it, so it is part of every job (1 was the overlap series with `1/r`).
+pub const VERSION: u64 = 2;
+
+/// Fractional bits of `u`, `q` and `G`.
+pub(crate) const Q: u32 = 64;
+
+/// `C(2k, k) / 4^k` for k = 1..7 in Q.64: 1/2, 3/8, 5/16, 35/128, 63/256, 231/1024,
+/// 429/2048.
+const SERIES: [u64; 7] = [
+    1 << 63,
+    3 << 61,
+    5 << 60,
+    35 << 57,
+    63 << 56,
+    231 << 54,
+    429 << 53,
+];
+
+/// The series holds while `S² − r² ≤ S² >> SERIES_RANGE`, i.e. `u ≤ 2⁻⁶`.
+const SERIES_RANGE: u32 = 6;
+
+/// Shift from `G · d` (Q.64 times raw Length) to raw Force: `k = 1` in reduced units.
+const FORCE_SHIFT: u32 = Q + LENGTH_FRAC - FORCE_FRAC;
+
+/// Smallest bit length of `S²` the series takes (`S ≥ 2⁻⁷·⁵ d_min`; smaller pairs, which no
+/// scene of the host has, take the cold path).
+const SERIES_BITS: u32 = 65;
+
+/// One class pair's constants.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) struct PairLaw {
+    /// `S²`, raw (twice the Length fraction).
+    s2: u128,
+    /// Largest `S² − r²` of the series (0: none).
+    series_max: u128,
+    /// `S² − r²` is shifted right by this (`L − 65`, `L` the bit length of `S²`) ...
+    pre: u32,
+    /// ... and multiplied by `2^(63 + L) / S²` (in (2^63, 2^64]) to give `u` in Q.64 as the
+    /// high word.
+    inv_s2: u64,
+    /// `c / S²` normalised into (2^61, 2^63) (0 without a dashpot) ...
+    coef_s2: i64,
+    /// ... and the shift that gives `(c/S²)(v·d)` in Q.64 from `coef_s2 · (v·d)`.
+    coef_shift: u32,
+}
+
+/// Bit length of `x`.
+fn bits(x: u128) -> u32 {
+    128 - x.leading_zeros()
+}
+
+/// The 64 leading bits of `x` (`x · 2^(64 − bits(x))`, truncated), for the table set-up.
+fn top64(x: u128) -> u64 {
+    let l = bits(x);
+    if l > 64 {
+        (x >> (l - 64)) as u64
+    } else {
+        (x << (64 - l)) as u64
+    }
+}
+
+/// The high word of `a · b`: their product in Q.64 when both are.
+#[inline(always)]
+fn mul_hi(a: u64, b: u64) -> u64 {
+    ((a as u128 * b as u128) >> 64) as u64
+}
+
+impl PairLaw {
+    /// The constants of a pair of contact distance `s` (raw Length, > 0) and dashpot
+    /// coefficient `coef` (raw Q32.32, ≥ 0); `None` for a dashpot too strong for the pair's
+    /// size to scale (`c/S²` from about 2^44 in reduced units: no scene comes near).
+    pub(crate) fn new(s: i64, coef: i64) -> Option<PairLaw> {
+        let s2 = (s as i128 * s as i128) as u128;
+        let l = bits(s2);
+        let coef_bits = bits(coef.max(0) as u128);
+        // K = c · 2^(126 − bits(c)) / top64(S²) ≈ (c/S²) 2^(62 + L − bits(c)) lies in
+        // (2^61, 2^63), and (v·d) K >> (L − bits(c) − 2) is (c/S²)(v·d) in Q.64 (the raw
+        // scales, 2^32 for c, 2^48 for v·d and 2^80 for S², cancel with Q's 2^64).
+        let (coef_s2, coef_shift) = if coef > 0 {
+            let k = (((coef as u128) << (126 - coef_bits)) / top64(s2) as u128) as i64;
+            // The shift is at least 1, so the kernel's rounding needs no branch.
+            (k, l.checked_sub(coef_bits + 2).filter(|&x| x >= 1)?)
+        } else {
+            (0, 0)
+        };
+        let series = l >= SERIES_BITS;
+        Some(PairLaw {
+            s2,
+            series_max: if series { s2 >> SERIES_RANGE } else { 0 },
+            pre: l.saturating_sub(SERIES_BITS),
+            // 2^127 / top64 = 2^(63 + L) / S², in (2^63, 2^64]: 2^64 only for a power of two,
+            // kept just below.
+            inv_s2: ((1u128 << 127) / top64(s2).max(1) as u128).min(u64::MAX as u128) as u64,
+            coef_s2,
+            coef_shift,
+        })
+    }
+
+    /// `q = S/r − 1` in Q.64 for a pair in contact, `r2 = r² < S²` (raw), `4 r² ≥ S²`.
+    #[inline(always)]
+    pub(crate) fn q(&self, r2: u128) -> u64 {
+        let eps = self.s2 - r2;
+        if eps <= self.series_max {
+            // eps < 2^(L − 6), so eps >> (L − 65) < 2^59.
+            let u = mul_hi((eps >> self.pre) as u64, self.inv_s2);
+            // Horner from the highest term: every partial sum stays below 1.
+            let mut acc = SERIES[6];
+            for &c in SERIES[..6].iter().rev() {
+                acc = c + mul_hi(u, acc);
+            }
+            mul_hi(u, acc)
+        } else {
+            self.q_exact(r2)
+        }
+    }
+
+    /// The cold path: `(S − r)/r` from the integer square root, for large overlaps.
+    #[cold]
+    fn q_exact(&self, r2: u128) -> u64 {
+        let r = r2.isqrt();
+        let s = self.s2.isqrt();
+        // r ≥ S/2, so q ≤ 1; kept just below 1 to stay a Q.64 fraction.
+        (((s - r) << Q) / r.max(1)).min(u64::MAX as u128) as u64
+    }
+
+    /// `(c/S²) (v·d) (1 + q)²` in Q.64, `dot` the raw `v·d` with 48 fractional bits (Speed
+    /// times Length, less one Length fraction): the dashpot's force per unit separation
+    /// (negative for an approaching pair, whose dashpot pushes it apart). `None` past an
+    /// i128.
+    #[inline(always)]
+    pub(crate) fn dashpot(&self, dot: i64, q: u64) -> Option<i128> {
+        // |dot| < 2^63 and coef_s2 < 2^63: the product fits an i128.
+        let t = shr_round(dot as i128 * self.coef_s2 as i128, self.coef_shift);
+        match i64::try_from(t) {
+            // (1 + q)² = 1 + (2q + q²): t + t (2q + q²), the bracket in Q.64 below 2 (q is
+            // below 2⁻⁶ but in the cold path).
+            Ok(t) if q < 1 << 62 => {
+                let v = (2 * q as u128 + mul_hi(q, q) as u128) as u64;
+                Some(t as i128 + ((t as i128 * v as i128) >> 64))
+            }
+            _ => strong_dashpot(t, q),
+        }
+    }
+}
+
+/// The dashpot of a `t` past an i64 (a literal dashpot at speed) or a large `q`: in i128
+/// with checked products; `None` if a result leaves it.
+#[cold]
+fn strong_dashpot(t: i128, q: u64) -> Option<i128> {
+    let half = ((1u128 << Q) + q as u128) >> 1; // (1 + q) / 2 < 1 in Q.64
+    let w = ((half * half) >> 64) as i128; // (1 + q)² / 4 in Q.64: (1 + q)² in Q.62
+    let hi = t >> 62;
+    let lo = t - (hi << 62);
+    hi.checked_mul(w)?.checked_add((lo * w) >> 62)
+}
+
+/// `x / 2^s` rounded to nearest, `s ≥ 1`.
+#[inline(always)]
+fn shr_round(x: i128, s: u32) -> i128 {
+    (x + (1 << (s - 1))) >> s
+}
+
+/// The force vector on `j` from `i`, `G · d` (raw Force, rounded to nearest), or `None`
+/// when a component leaves the range of an i64.
+#[inline(always)]
+pub(crate) fn force_vector(g: i128, d: &[i64; 3]) -> Option<[i64; 3]> {
+    // 0 ≤ G < 2^63 (a force per separation below k/2) and |d_k| < 2^53: one imul each, and
+    // the rounded high word fits.
+    if (0..1i128 << 63).contains(&g) {
+        let g = g as i64;
+        return Some(d.map(|dk| {
+            ((g as i128 * dk as i128 + (1i128 << (FORCE_SHIFT - 1))) >> FORCE_SHIFT) as i64
+        }));
+    }
+    let mut f = [0i64; 3];
+    for k in 0..3 {
+        let p = g.checked_mul(d[k] as i128)?;
+        f[k] = i64::try_from(shr_round(p, FORCE_SHIFT)).ok()?;
+    }
+    Some(f)
+}
+
+#[cfg(test)]
+// Tests compare against floating-point references computed independently of the kernel.
+#[allow(clippy::float_arithmetic)]
+mod tests {
+    use super::*;
+
+    const L: f64 = (1u64 << LENGTH_FRAC) as f64;
+
+    /// A pair at contact distance `s` (d_min) and distance `s (1 − frac)` along a fixed
+    /// oblique direction: its raw separation and r².
+    fn pair(s: f64, frac: f64) -> ([i64; 3], u128) {
+        let dir = [0.48f64, -0.6, 0.64];
+        let norm = (dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]).sqrt();
+        let r = s * (1.0 - frac);
+        let d = dir.map(|c| (c / norm * r * L) as i64);
+        let r2 = d.iter().map(|&x| (x as i128 * x as i128) as u128).sum();
+        (d, r2)
+    }
+
+    /// The elastic force vector against `k (S − r) d / r` in f64 from the same integers, over
+    /// S = 1..40 d_min and overlaps from 1e-9 to 5 % of S (past the series into the cold
+    /// path): within half a force unit in the series (rounding), within one and a tenth
+    /// in the cold path (the integer square root's floor). The f64 reference is good to
+    /// ~2⁻²⁰ units here.
+    #[test]
+    fn the_elastic_force_matches_the_square_root_within_a_unit() {
+        let (mut series, mut cold): (f64, f64) = (0.0, 0.0);
+        for &s in &[1.0, 1.37, 2.5, 7.0, 40.0] {
+            let sb = (s * L) as i64;
+            let law = PairLaw::new(sb, 0).expect("law");
+            for k in 0..200 {
+                let frac = 1e-9 * 10f64.powf(k as f64 * 7.7 / 200.0);
+                let (d, r2) = pair(s, frac);
+                let f = force_vector(law.q(r2) as i128, &d).expect("in range");
+                let r = (r2 as f64).sqrt();
+                let s2 = sb as u128 * sb as u128;
+                let worst = if s2 - r2 <= s2 >> SERIES_RANGE {
+                    &mut series
+                } else {
+                    &mut cold
+                };
+                for c in 0..3 {
+                    let exact = (sb as f64 - r) * d[c] as f64 / r;
+                    *worst = worst.max((f[c] as f64 - exact).abs());
+                }
+            }
+        }
+        // Half a unit of rounding, plus the reference's own error (r² has 91 bits: its f64
+        // square root is off by up to ~2⁻⁸ units at S = 40).
+        assert!(
+            series <= 0.51,
+            "worst error in the series {series} force units"
+        );
+        assert!(
+            cold <= 1.1,
+            "worst error in the cold path {cold} force units"
+        );
+    }
+
+    /// At u = 2⁻⁶ (the series' edge) q equals (1 − u)^(−1/2) − 1 to the truncation bound
+    /// 2⁻⁵⁰ plus rounding.
+    #[test]
+    fn the_series_is_within_its_truncation_bound_at_its_edge() {
+        let s = 3.0;
+        let sb = (s * L) as i64;
+        let law = PairLaw::new(sb, 0).expect("law");
+        let s2 = sb as u128 * sb as u128;
+        let r2 = s2 - (s2 >> 6);
+        let q = law.q(r2) as f64 / 2f64.powi(64);
+        let u = (s2 - r2) as f64 / s2 as f64;
+        let exact = 1.0 / (1.0 - u).sqrt() - 1.0;
+        assert!(
+            (q - exact).abs() < 2f64.powi(-50) + 2f64.powi(-54),
+            "{q} vs {exact}"
+        );
+    }
+
+    /// The dashpot's force per unit separation against `c (v·d) / r²` in f64, for speeds and
+    /// coefficients over several decades: a few Q.64 units plus 2⁻⁵⁰ relative (2⁻³⁸ past
+    /// the series).
+    #[test]
+    fn the_dashpot_matches_c_v_dot_d_over_r_squared() {
+        for &s in &[1.0, 2.5, 40.0] {
+            let sb = (s * L) as i64;
+            for &c in &[1e-3, 0.7, 1500.0] {
+                let coef = (c * 2f64.powi(32)) as i64;
+                let law = PairLaw::new(sb, coef).expect("law");
+                for &frac in &[1e-6, 1e-3, 3e-2] {
+                    let (_, r2) = pair(s, frac);
+                    for &v in &[-1e-4, -1.0, 2.5e-3] {
+                        // v·d with 48 fractional bits, for a relative velocity v along d.
+                        let r = (r2 as f64).sqrt();
+                        let dot = (v * r / L * 2f64.powi(48)) as i64;
+                        let q = law.q(r2);
+                        let got = law.dashpot(dot, q).expect("in range") as f64 / 2f64.powi(64);
+                        let coef_real = coef as f64 / 2f64.powi(32);
+                        let want = coef_real * (dot as f64 / 2f64.powi(48)) / (r2 as f64 / (L * L));
+                        // Q.64 units of truncation, on 62 significant bits of c/S²; in the cold
+                        // path (1 + q)² carries the square root's floor, 2⁻⁴⁰ of r.
+                        let err = (got - want).abs();
+                        let rel = if frac < 3e-3 {
+                            2f64.powi(-50)
+                        } else {
+                            2f64.powi(-38)
+                        };
+                        assert!(
+                            err <= 4.0 * 2f64.powi(-64) + want.abs() * rel,
+                            "S {s} c {c} frac {frac} v {v}: {got} vs {want}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// Past an i64 per component the force vector is refused, not wrapped.
+    #[test]
+    fn a_force_past_the_range_is_none() {
+        let d = [1i64 << 52, 0, -(1i64 << 52)];
+        assert!(force_vector(1i128 << 65, &d).is_some());
+        assert!(force_vector(1i128 << 80, &d).is_none());
+    }
+}
