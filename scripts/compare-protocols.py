@@ -4,6 +4,7 @@ seeds under both, their difference, and that difference in pooled seed standard 
 (sqrt((sd_a^2 + sd_b^2) / 2)); |diff| <= 2 pooled sd is agreement.
 
 Usage: scripts/compare-protocols.py OLD_SWEEP NEW_SWEEP [OLD_NAME NEW_NAME]
+A side may be several sweep directories joined by commas (their packings pooled).
 Each sweep directory holds the packings of one method (`alpha-<a>-seed-<s>/result.csv`,
 `connectivity.csv` for P_c among c >= 4 and `connectivity_by_size.csv` for P_dc(1, 4)).
 Prints a Markdown table."""
@@ -36,7 +37,8 @@ QUANTITIES = [
 def packings(sweep):
     """Per α, one dict of quantities per seed."""
     out = {}
-    for d in sorted(pathlib.Path(sweep).glob("alpha-*")):
+    dirs = [d for part in sweep.split(",") for d in pathlib.Path(part).glob("alpha-*")]
+    for d in sorted(dirs):
         result = d / "result.csv"
         if not result.exists():
             continue

@@ -19,8 +19,12 @@ const CASES: &[(&str, &str)] = &[
         "[sizes]\nsource = \"x\"\ndiameters = [2.0, 1.0]\nvolume_fractions = [0.5, 0.5]\ncumulative_error = 0\nsauter_error = 0\nleft_out = 0\n",
         "[sizes] of x: the diameters must start at 1 (d_min) and not decrease",
     ),
+    (
+        "version = \"0.1.0\"\nparticles = 40\n",
+        "contact_law = 1 is not allowed: this build computes contact law 2 only",
+    ),
     ("[sizes]\nshape = 1\n", "unknown key `shape` in [sizes] (allowed: source, diameters"),
-    ("frobnicate = 1\n", "line 1: unknown key `frobnicate` at the top level (allowed: alpha, particles, seed, init_fnv, version)"),
+    ("frobnicate = 1\n", "line 1: unknown key `frobnicate` at the top level (allowed: alpha, particles, seed, init_fnv, contact_law, version)"),
     ("seed = 1\nseed = 2\n", "line 2: duplicate key"),
     (
         "[stop]\nwindow = 3\n[stop]\nwindow = 4\n",

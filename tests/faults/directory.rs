@@ -37,6 +37,22 @@ fn another_job_or_an_unreadable_record_is_refused_until_restart() {
             "holds the packing of another job (config.toml differs: seed 7 -> 1)",
         ),
         (
+            "older contact law",
+            |d| {
+                // A record of a law-1 build: the same job but for the law, which it lacks.
+                let p = d.join("alpha-2/config.toml");
+                let t = fs::read_to_string(&p).expect("record");
+                let t: String = t
+                    .lines()
+                    .filter(|l| !l.starts_with("contact_law"))
+                    .map(|l| format!("{l}\n"))
+                    .collect();
+                fs::write(&p, t).expect("write");
+            },
+            &[],
+            "holds the packing of another job (config.toml differs: contact_law 1 -> 2)",
+        ),
+        (
             "deleted",
             |d| fs::remove_file(d.join("alpha-2/config.toml")).expect("rm"),
             &[],

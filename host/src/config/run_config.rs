@@ -111,12 +111,17 @@ impl RunConfig {
     /// trajectory. `--max-steps` only decides when to give up, so it is left out: raising it
     /// continues the same job. The `[relax]` keys are part of a FIRE job only (a damped job's
     /// hash is the one it had before they existed), and a FIRE job shares its compaction with
-    /// no other job: its compaction ends at its own trigger.
+    /// no other job: its compaction ends at its own trigger. `contact_law` is part of every
+    /// job but law 1's (whose records predate the key and keep their hash).
     pub fn identity(&self) -> JobId {
         let fire = self.relax.method == Method::Fire;
         let mut h = Fields::default();
         let mut compaction = None;
         for key in KEYS {
+            // Law 1's records predate the key: their hash is the one they were written with.
+            if key.name == "contact_law" && self.contact_law == 1 {
+                continue;
+            }
             match key.role {
                 Role::StopOnly => continue,
                 Role::Relax if !fire => continue,
