@@ -262,7 +262,8 @@ fn packing_data(dir: &Path) -> Result<(Vec<Sphere>, Vec<Bond>), TableError> {
 /// A drawn chart's SVG, or why it could not be drawn.
 type Drawn = Result<String, String>;
 
-/// Slabs of Φ(z) drawn next to each wall, in `d_max` (the layering; the bulk beyond is flat).
+/// Slabs of Φ(z) drawn next to each wall, in `d_max` (the layering; the bulk beyond is flat),
+/// and at most half the cell.
 const PROFILE_REACH_DMAX: f64 = 8.0;
 
 /// A packing's structure charts, from its `phi_profile.csv` and `rdf.csv` when present:
@@ -284,7 +285,9 @@ fn structure_charts(dir: &Path, name: &str) -> Result<Vec<(String, Drawn)>, Tabl
             .and_then(|p| p.numbers("d_r"))
             .map(|d| d.iter().copied().fold(1.0, f64::max))
             .unwrap_or(1.0);
-        let reach = PROFILE_REACH_DMAX * d_max;
+        // At most half the cell from each wall, so the two curves do not repeat each other.
+        let height = hi.iter().copied().fold(0.0, f64::max);
+        let reach = (PROFILE_REACH_DMAX * d_max).min(0.5 * height);
         let side = |a: &[f64], b: &[f64]| -> Vec<(f64, f64)> {
             let mut v: Vec<(f64, f64)> = (0..phi.len())
                 .map(|k| (0.5 * (a[k] + b[k]), phi[k]))
