@@ -69,7 +69,10 @@ def test_ctrl_c_stops_at_a_check_with_a_checkpoint(tmp_path):
 
     out = tmp_path / "stopped"
     script = (
-        "import sys, polypack\n"
+        # As an interactive interpreter has it: a child of a background job starts with
+        # SIGINT ignored, and Python then leaves it ignored.
+        "import signal, sys, polypack\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
         "try:\n"
         f"    polypack.pack({str(out)!r}, particles=3000, quiet=True)\n"
         "except KeyboardInterrupt:\n"
