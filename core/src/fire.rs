@@ -4,13 +4,23 @@
 //! The particles and the top wall are the degrees of freedom; the wall's force is its contact
 //! force minus the load, so the rest point is a packing at the applied stress. One iteration,
 //! from positions `x`, velocities `v` and the forces `F(x)`:
-//! 1. `P = Σ F·v`, `ΣF²`, `Σv²` over every particle and the wall: exact integer sums, so any
-//!    split of the particles gives the same bits.
+//! 1. `P = Σ F·v`, `ΣF²`, `Σv²` over the particles, and the wall's own `P_w = F_w v_w`:
+//!    exact integer sums, so any split of the particles gives the same bits.
 //! 2. `P > 0`: after [`N_DELAY`] such iterations in a row, `dt ← min(1.1 dt, dt_max)` and
 //!    `α ← 0.99 α`. `P ≤ 0`: `dt ← max(dt / 2, dt_min)` (not during the first [`N_DELAY`]
-//!    iterations), `α ← α_start`, `x ← x − dt v / 2`, `v ← 0`.
+//!    iterations), `α ← α_start`, `x ← x − dt v / 2`, `v ← 0` for the particles.
 //! 3. Semi-implicit Euler: `v ← v + dt F / m`; if `P > 0`, `v ← (1 − α) v + α |v| F / |F|`
 //!    (`|v|`, `|F|` from step 1, `|v|/|F|` by an exact integer square root); `x ← x + dt v`.
+//!    The wall takes the same `dt` without mixing, and steps back half a step and stops when
+//!    its own `P_w ≤ 0` ([`WallPower::Own`]).
+//!
+//! Why the wall has its own power test: the wall rests on every particle of the top layer, so
+//! its force is a sum over ~N^(2/3) contacts and its oscillation on them can carry as much
+//! power as all particles together. In the global sum of FIRE 2.0 ([`WallPower::Shared`]) its
+//! uphill half-periods then turn `P` negative and stop every particle: in a 25,000-sphere
+//! packing 35 times per 1000 iterations, holding `dt` at a third of its ceiling, so the
+//! packing froze far from balance. Stopping the wall alone removes that coupling; the rest
+//! point is the same.
 //!
 //! `dt` and `α` live on integer ladders (`dt = dt0 · s`, `s` in Q32.32 grown by `s + s/10`
 //! and halved by a shift; `α` in Q.32 shrunk by `α · 99 / 100`), so a run is the same bits on
@@ -42,6 +52,17 @@ const KICK_SHIFT: u32 = FORCE_FRAC + KICK_FRAC - SPEED_FRAC;
 /// Shift of `v · dt` (Speed · Ratio) down to a length.
 const DRIFT_SHIFT: u32 = SPEED_FRAC + crate::units::RATIO_FRAC - LENGTH_FRAC;
 
+/// How the top wall takes part in the power test of step 2.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WallPower {
+    /// The wall has its own test: it stops alone when `F_w v_w ≤ 0`, and the particles' `P`
+    /// and norms leave it out.
+    #[default]
+    Own,
+    /// The wall is one more body of the global `P` and of both norms (FIRE 2.0 as published).
+    Shared,
+}
+
 /// What a relaxation needs besides the [`Model`]: its step ceiling, the masses it moves with
 /// and its stop limits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -56,6 +77,8 @@ pub struct FireSpec<'a> {
     pub force_limits: &'a [Force],
     /// The largest `|F_contact − load|` of a relaxed top wall.
     pub wall_limit: Force,
+    /// How the wall takes part in the power test.
+    pub wall_power: WallPower,
 }
 
 /// Derived tables of a [`FireSpec`].
@@ -73,6 +96,8 @@ pub struct FireModel {
     wall_limit: i64,
     /// The largest `dt` scale, Q32.32.
     scale_max: u64,
+    /// How the wall takes part in the power test.
+    wall_power: WallPower,
 }
 
 impl FireModel {
@@ -140,6 +165,7 @@ impl FireModel {
             limit2,
             wall_limit: spec.wall_limit.to_bits(),
             scale_max: spec.dt_max.to_bits() as u64,
+            wall_power: spec.wall_power,
         })
     }
 }
@@ -340,6 +366,17 @@ pub fn decide(fm: &FireModel, fire: &mut Fire, sums: &FireSums) -> FireMove {
     }
 }
 
+/// The wall's move under its own power test ([`WallPower::Own`]): the particles' `dt`, no
+/// mixing; uphill (`P_w ≤ 0`), half a step back at the previous `dt` (`old_scale`) and `v = 0`.
+fn wall_move(particles: &FireMove, old_scale: u64, wall: &FireSums) -> FireMove {
+    FireMove {
+        scale: particles.scale,
+        back: if wall.power > 0 { 0 } else { old_scale },
+        keep: 0,
+        steer: 0,
+    }
+}
+
 /// `dt0 · scale` (Q32.32 · Q32.32) as a raw Q32.32 time.
 fn dt_of(model: &Model, scale: u64) -> i64 {
     ((model.dt as i128 * scale as i128) >> SCALE_FRAC) as i64
@@ -520,8 +557,9 @@ pub(crate) fn fire_step<C: ClassMap>(
             quantity: "wall force",
             body: Body::TopWall,
         })?;
-    let sums = particle_sums(fm, classes, 0, &ws.forces[..n], state.velocities)?
-        .plus(wall_sums(fm, state.wall, net)?)?;
+    let particles = particle_sums(fm, classes, 0, &ws.forces[..n], state.velocities)?;
+    let wall = wall_sums(fm, state.wall, net)?;
+    let sums = particles.plus(wall)?;
     if test && sums.over == 0 {
         return Ok(FireReport {
             rebuilt,
@@ -530,7 +568,16 @@ pub(crate) fn fire_step<C: ClassMap>(
         });
     }
     let mut next = *fire;
-    let mv = decide(fm, &mut next, &sums);
+    let (mv, wall_mv) = match fm.wall_power {
+        WallPower::Shared => {
+            let mv = decide(fm, &mut next, &sums);
+            (mv, mv)
+        }
+        WallPower::Own => {
+            let mv = decide(fm, &mut next, &particles);
+            (mv, wall_move(&mv, fire.scale, &wall))
+        }
+    };
     kick_particles(
         model,
         fm,
@@ -540,7 +587,7 @@ pub(crate) fn fire_step<C: ClassMap>(
         &mut ws.forces[..n],
         state.velocities,
     )?;
-    let vw = kick_wall(model, fm, &mv, state.wall, net)?;
+    let vw = kick_wall(model, fm, &wall_mv, state.wall, net)?;
     if drift_particles(
         model,
         &mv,
@@ -551,7 +598,7 @@ pub(crate) fn fire_step<C: ClassMap>(
     ) {
         ws.neighbors.invalidate();
     }
-    drift_wall(model, &mv, state.wall, vw);
+    drift_wall(model, &wall_mv, state.wall, vw);
     *fire = next;
     Ok(FireReport {
         rebuilt,
@@ -587,6 +634,38 @@ mod tests {
         assert_eq!(ratio_sqrt(5, 0), 0);
     }
 
+    /// The wall's own move takes the particles' time step and never mixes; uphill it steps
+    /// back half of the previous step and stops, whatever the particles do.
+    #[test]
+    fn the_wall_steps_back_alone_on_its_own_negative_power() {
+        let particles = FireMove {
+            scale: 3 << 32,
+            back: 0,
+            keep: 1 << 31,
+            steer: 12345,
+        };
+        let with = |power| FireSums {
+            power,
+            ..FireSums::default()
+        };
+        let uphill = wall_move(&particles, 5 << 32, &with(-1));
+        assert_eq!(
+            uphill,
+            FireMove {
+                scale: 3 << 32,
+                back: 5 << 32,
+                keep: 0,
+                steer: 0
+            }
+        );
+        assert_eq!(wall_move(&particles, 5 << 32, &with(0)).back, 5 << 32);
+        let downhill = wall_move(&particles, 5 << 32, &with(1));
+        assert_eq!(
+            (downhill.scale, downhill.back, downhill.keep, downhill.steer),
+            (3 << 32, 0, 0, 0)
+        );
+    }
+
     #[test]
     fn the_ladders_grow_after_the_delay_and_halve_on_negative_power() {
         let fm = FireModel {
@@ -596,6 +675,7 @@ mod tests {
             limit2: [0; MAX_CLASSES],
             wall_limit: 0,
             scale_max: 10 << 32,
+            wall_power: WallPower::Own,
         };
         let mut fire = Fire::default();
         let up = FireSums {

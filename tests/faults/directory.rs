@@ -53,6 +53,22 @@ fn another_job_or_an_unreadable_record_is_refused_until_restart() {
             "holds the packing of another job (config.toml differs: contact_law 1 -> 2)",
         ),
         (
+            "FIRE with the wall in the shared power",
+            |d| {
+                // A record from before the wall had its own power test lacks the key.
+                let p = d.join("alpha-2/config.toml");
+                let t = fs::read_to_string(&p).expect("record");
+                let t: String = t
+                    .lines()
+                    .filter(|l| !l.starts_with("fire_wall"))
+                    .map(|l| format!("{l}\n"))
+                    .collect();
+                fs::write(&p, t).expect("write");
+            },
+            &[],
+            "relax.fire_wall shared -> own",
+        ),
+        (
             "deleted",
             |d| fs::remove_file(d.join("alpha-2/config.toml")).expect("rm"),
             &[],

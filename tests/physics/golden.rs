@@ -134,7 +134,12 @@ fn replay_on(g: &Golden, threads: usize) -> (String, u64, usize, u64) {
     if g.relax > 0 {
         let r = polypack_host::protocol::RelaxSettings::default();
         let fm = p
-            .start_relaxation(r.tol, r.dt_max, &r.masses.of(&p.reduced.diameters))
+            .start_relaxation(
+                r.tol,
+                r.dt_max,
+                &r.masses.of(&p.reduced.diameters),
+                r.wall_power,
+            )
             .expect("relaxation model");
         for v in &mut p.sim.velocities {
             *v = [polypack_core::Speed::ZERO; 3];

@@ -4,7 +4,7 @@
 //! relaxation resumed from its state in the middle gives the bits of one that ran through.
 
 use crate::support::Scene;
-use polypack_core::{Fire, FireModel, FireSpec, Force, Ratio};
+use polypack_core::{Fire, FireModel, FireSpec, Force, Ratio, WallPower};
 use polypack_host::protocol::{pack, Hooks, Phase, RelaxSettings, StopCriterion, Watch};
 use polypack_host::setup::packing::{setup, Numerics, Packing};
 use polypack_host::setup::physics::Physics;
@@ -30,6 +30,7 @@ fn a_pressed_sphere_relaxes_to_overlap_f_over_k() {
             masses: &[],
             force_limits: &[Force::from_num(tol * load)],
             wall_limit: Force::from_num(tol * load),
+            wall_power: WallPower::Own,
         },
     )
     .expect("fire model");
@@ -49,6 +50,59 @@ fn a_pressed_sphere_relaxes_to_overlap_f_over_k() {
     assert!(out.iterations < 5_000, "{} iterations", out.iterations);
 }
 
+/// The top wall moving up against its net force (load 1, contact 0.05) while a sphere on the
+/// bottom wall moves along its force: with its own power test only the wall stops (half a
+/// step back, then its kick down), the sphere keeps its speed; in the shared sum the wall's
+/// uphill power (−0.095) outweighs the sphere's (+0.02) and every body stops.
+#[test]
+fn the_wall_alone_stops_when_only_it_moves_uphill() {
+    let scene = Scene {
+        dt: 0.02,
+        load: 1.0,
+        wall_mass: 1.0,
+        ..Scene::default()
+    };
+    let (v_sphere, v_wall) = (0.1, 0.1);
+    // Sphere 0 between the walls (overlaps 0.1 below, 0.05 above); sphere 1 on the bottom
+    // wall alone (overlap 0.2, clear of the top wall by 0.05).
+    let pos = [[2.0, 2.0, 0.4], [6.0, 6.0, 0.3]];
+    let vel = [[0.0; 3], [0.0, 0.0, v_sphere]];
+    for (power, sphere_kept) in [(WallPower::Own, true), (WallPower::Shared, false)] {
+        let mut sim = scene.sim(vec![], &pos, &vel, 0.85);
+        sim.wall.vz = polypack_core::Speed::from_num(v_wall);
+        let z0 = sim.wall.z.to_num::<f64>();
+        let fm = FireModel::new(
+            &sim.model,
+            &FireSpec {
+                dt_max: Ratio::from_num(5),
+                masses: &[],
+                force_limits: &[Force::from_num(1e-6)],
+                wall_limit: Force::from_num(1e-6),
+                wall_power: power,
+            },
+        )
+        .expect("fire model");
+        let mut fire = Fire::default();
+        sim.relax(&fm, &mut fire, 1, false).expect("one iteration");
+        let vz = sim.velocities[1][2].to_num::<f64>();
+        let wall_vz = sim.wall.vz.to_num::<f64>();
+        let dz = sim.wall.z.to_num::<f64>() - z0;
+        // Kept: (1 − α_start) of the speed plus the kick; stopped: the kick 0.02 · 0.2 alone.
+        assert_eq!(
+            vz > 0.5 * v_sphere,
+            sphere_kept,
+            "{power:?}: sphere vz {vz}"
+        );
+        // The wall stopped in both: its kick from rest is dt · (0.05 − 1) / 1 ≈ −0.019, and it
+        // stepped back half a step (−0.001) before moving on at that speed.
+        assert!(
+            (wall_vz + 0.019).abs() < 2e-3,
+            "{power:?}: wall vz {wall_vz}"
+        );
+        assert!(dz < -1e-3, "{power:?}: wall moved {dz}");
+    }
+}
+
 /// A damped relaxation is refused: FIRE needs the undamped model.
 #[test]
 fn fire_refuses_a_damped_model() {
@@ -64,6 +118,7 @@ fn fire_refuses_a_damped_model() {
             masses: &[],
             force_limits: &[Force::from_num(1e-6)],
             wall_limit: Force::from_num(1e-6),
+            wall_power: WallPower::Own,
         },
     )
     .expect_err("damped");

@@ -20,6 +20,7 @@ const BEFORE_THE_KEY: &[(&str, &str, Value)] = &[
     ("stop", "wall_tol", Value::Real(0.0)),
     ("relax", "relax", Value::Name("damped")),
     ("", "contact_law", Value::Count(1)),
+    ("relax", "fire_wall", Value::Name("shared")),
 ];
 
 /// The settings of one file, and which keys it set.

@@ -3,7 +3,7 @@
 //! and written), `host config --default`, the job hash and the list of differences all walk it.
 
 use crate::config::RunConfig;
-use crate::protocol::{Masses, Method};
+use crate::protocol::{wall_power_from_name, wall_power_name, Masses, Method, WALL_POWER_NAMES};
 
 /// A key's value: floats stay floats and counts stay integers, exactly.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -186,6 +186,7 @@ pub const KEYS: &[Key] = &[
     key!("relax", "fire_tol", "fire-tol", real, Relax, "fire: relaxed when every particle's net force is at most fire_tol * sigma * d_i^2 and the wall's within fire_tol of the load.", |c| c.relax.tol),
     key!("relax", "fire_dt_max", "fire-dt-max", real, Relax, "fire: the largest time step, in units of the compaction's (capped at the scene's stability bound).", |c| c.relax.dt_max),
     key!("relax", "fire_mass", "fire-mass", choice Masses::NAMES, Relax, "fire: the masses the relaxation moves with: own (each class its own), equal (every class the smallest's) or area (each (d/d_min)^2 times the smallest's, so every class vibrates at about one frequency); rest points do not depend on masses.", |c| c.relax.masses, Masses::from_name, Masses::name),
+    key!("relax", "fire_wall", "fire-wall", choice WALL_POWER_NAMES, Relax, "fire: how the top wall takes part in FIRE's power test: own (it stops alone when it moves against its force, so its oscillation on the top layer does not stop the particles) or shared (one more body of the global power and norms, FIRE 2.0 as published); rest points do not depend on it.", |c| c.relax.wall_power, wall_power_from_name, wall_power_name),
 ];
 
 /// The key `section.name`.

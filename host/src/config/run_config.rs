@@ -8,6 +8,7 @@ use crate::protocol::{Method, RelaxSettings, StopCriterion};
 use crate::setup::packing::Numerics;
 use crate::setup::physics::Physics;
 use crate::setup::sizes::Sizes;
+use polypack_core::WallPower;
 
 /// Inputs of one packing.
 #[derive(Debug, Clone, PartialEq)]
@@ -120,6 +121,10 @@ impl RunConfig {
         for key in KEYS {
             // Law 1's records predate the key: their hash is the one they were written with.
             if key.name == "contact_law" && self.contact_law == 1 {
+                continue;
+            }
+            // So do FIRE records from before the wall had its own power test.
+            if key.name == "fire_wall" && self.relax.wall_power == WallPower::Shared {
                 continue;
             }
             match key.role {
@@ -237,6 +242,7 @@ mod tests {
             ("fire_mass", |c| {
                 c.relax.masses = crate::protocol::Masses::Equal
             }),
+            ("fire_wall", |c| c.relax.wall_power = WallPower::Shared),
         ];
         let settle: Vec<Change> = vec![
             ("settle_drag", |c| c.stop.settle_drag = 0.0),

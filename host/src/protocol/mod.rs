@@ -13,7 +13,9 @@ pub mod stop;
 
 pub use compaction::{compact, RunError};
 pub use hooks::Hooks;
-pub use relax_settings::{Masses, Method, RelaxSettings};
+pub use relax_settings::{
+    wall_power_from_name, wall_power_name, Masses, Method, RelaxSettings, WALL_POWER_NAMES,
+};
 pub use relaxation::pack;
 pub use report::{Detail, Progress};
 pub use stop::{Phase, StopCriterion, Watch};

@@ -2,6 +2,7 @@
 //! protocol's settle phase instead.
 
 use crate::error::{show, InputError};
+use polypack_core::WallPower;
 
 /// How a packing ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -85,6 +86,26 @@ impl Masses {
     }
 }
 
+/// The names the `fire_wall` key takes, in [`WallPower`]'s order.
+pub const WALL_POWER_NAMES: &[&str] = &["own", "shared"];
+
+/// The `fire_wall` key's name of `w`.
+pub fn wall_power_name(w: WallPower) -> &'static str {
+    match w {
+        WallPower::Own => "own",
+        WallPower::Shared => "shared",
+    }
+}
+
+/// The choice of a name of [`WALL_POWER_NAMES`].
+pub fn wall_power_from_name(name: &str) -> Option<WallPower> {
+    match name {
+        "own" => Some(WallPower::Own),
+        "shared" => Some(WallPower::Shared),
+        _ => None,
+    }
+}
+
 /// The end of a packing. Every field is a key of the `[relax]` table.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RelaxSettings {
@@ -107,6 +128,8 @@ pub struct RelaxSettings {
     pub dt_max: f64,
     /// FIRE: the masses it moves with.
     pub masses: Masses,
+    /// FIRE: how the top wall takes part in the power test.
+    pub wall_power: WallPower,
 }
 
 impl Default for RelaxSettings {
@@ -120,6 +143,7 @@ impl Default for RelaxSettings {
             tol: 1e-4,
             dt_max: 10.0,
             masses: Masses::Own,
+            wall_power: WallPower::Own,
         }
     }
 }

@@ -41,7 +41,7 @@ pub fn pack(
     };
     let masses = relax.masses.of(&p.reduced.diameters);
     let fm = p
-        .start_relaxation(relax.tol, relax.dt_max, &masses)
+        .start_relaxation(relax.tol, relax.dt_max, &masses, relax.wall_power)
         .map_err(|e| core(p, e.into()))?;
     if !watch.fire.is_valid(&fm) {
         // A checkpoint's FIRE state is checked against the scene it is resumed in.

@@ -151,6 +151,7 @@ impl Packing {
         tol: f64,
         dt_max: f64,
         moving_masses: &[f64],
+        wall_power: polypack_core::WallPower,
     ) -> Result<polypack_core::FireModel, polypack_core::Error> {
         self.spec.damping = Ratio::ZERO;
         self.spec.damping_ratio_cap = Ratio::ZERO;
@@ -183,6 +184,7 @@ impl Packing {
                 masses: &masses,
                 force_limits: &limits,
                 wall_limit: Force::saturating_from_num(tol * self.spec.wall_load.to_num::<f64>()),
+                wall_power,
             },
         )
     }
