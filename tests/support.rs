@@ -2,9 +2,11 @@
 
 use polypack_core::{Force, Length, Model, Ratio, Speed, TopWall};
 use polypack_host::engine::simulation::Simulation;
+use polypack_host::error::InputError;
 use polypack_host::protocol::{compact, Hooks, StopCriterion, Watch};
 use polypack_host::setup::packing::{setup, Numerics, Packing, SpecValues};
 use polypack_host::setup::physics::Physics;
+use polypack_host::setup::sizes::Sizes;
 
 /// A scene of equal classes `radii`/`masses` in a cubic-ish box, walls at 0 and `height`.
 pub struct Scene {
@@ -148,4 +150,15 @@ pub fn snapshot(dir: &std::path::Path) -> Vec<(std::path::PathBuf, Vec<u8>)> {
     }
     out.sort();
     out
+}
+
+/// A packing of the paper's size distribution at `alpha`: `n` spheres placed with `seed`.
+pub fn paper_packing(
+    physics: &Physics,
+    alpha: f64,
+    n: usize,
+    seed: u64,
+    num: &Numerics,
+) -> Result<Packing, InputError> {
+    setup(physics, &Sizes::Paper, alpha, n, seed, num)
 }

@@ -2,27 +2,19 @@
 //! tests check the order is invisible: against the core stepping the same packing in
 //! placement order on buffers of its own, and against a brute-force contact census.
 
-use crate::support::to_f;
+use crate::support::{paper_packing, to_f};
 use polypack_core::error::Buffer;
 use polypack_core::hash::state_hash;
 use polypack_core::{
     ContactPartner, Error, Length, NeighborBuffers, NeighborList, PerParticle, State, Workspace,
 };
-use polypack_host::setup::packing::{setup, Numerics};
+use polypack_host::setup::packing::Numerics;
 use polypack_host::setup::physics::Physics;
 use std::collections::BTreeSet;
 
 /// A compacting α = 3 packing of 400 spheres (loose, so particles travel between sorts).
 fn packing() -> polypack_host::setup::packing::Packing {
-    setup(
-        &Physics::default(),
-        &polypack_host::setup::sizes::Sizes::Paper,
-        3.0,
-        400,
-        7,
-        &Numerics::default(),
-    )
-    .expect("setup")
+    paper_packing(&Physics::default(), 3.0, 400, 7, &Numerics::default()).expect("setup")
 }
 
 /// `steps` steps of the core's `step` in placement order, growing buffers as it asks.

@@ -2,7 +2,7 @@
 //! reports, whatever thread meets it first, the steps after it, and many short calls with
 //! the caller's edits between them.
 
-use crate::support::Scene;
+use crate::support::{paper_packing, Scene};
 use polypack_core::{Body, Error};
 use polypack_host::engine::step_error::StepError;
 
@@ -120,7 +120,7 @@ fn a_step_failing_in_the_kick_reports_the_same_error_on_any_number_of_threads() 
 /// that forces cross the blocks of the work sharing.
 #[test]
 fn short_calls_with_edits_between_them_give_the_same_bits_on_any_number_of_threads() {
-    use polypack_host::setup::packing::{setup, Numerics};
+    use polypack_host::setup::packing::Numerics;
     use polypack_host::setup::physics::Physics;
     let physics = Physics {
         damping: 1500.0,
@@ -131,15 +131,7 @@ fn short_calls_with_edits_between_them_give_the_same_bits_on_any_number_of_threa
         wall_speed_cap: 0.0,
         ..Numerics::default()
     };
-    let mut dense = setup(
-        &physics,
-        &polypack_host::setup::sizes::Sizes::Paper,
-        3.0,
-        300,
-        1,
-        &num,
-    )
-    .expect("setup");
+    let mut dense = paper_packing(&physics, 3.0, 300, 1, &num).expect("setup");
     dense.sim.run(40_000).expect("compaction");
     let contacts = dense.sim.census().expect("census").totals.pairs;
     assert!(contacts >= 150, "only {contacts} contacts");

@@ -10,8 +10,9 @@
 //! a deliberate commit of its own, saying why the bits changed (and the physics tests must
 //! pass before and after).
 
+use crate::support::paper_packing;
 use polypack_core::hash::state_hash;
-use polypack_host::setup::packing::{setup, Numerics};
+use polypack_host::setup::packing::Numerics;
 use polypack_host::setup::physics::Physics;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -120,15 +121,7 @@ fn replay_on(g: &Golden, threads: usize) -> (String, u64, usize, u64) {
         wall_speed_cap: g.wall_speed_cap,
         ..Numerics::default()
     };
-    let mut p = setup(
-        &physics,
-        &polypack_host::setup::sizes::Sizes::Paper,
-        g.alpha,
-        g.particles,
-        1,
-        &num,
-    )
-    .expect("setup");
+    let mut p = paper_packing(&physics, g.alpha, g.particles, 1, &num).expect("setup");
     p.sim.set_threads(threads);
     p.sim.run(g.steps).expect("steps");
     if g.relax > 0 {

@@ -3,10 +3,10 @@
 //! packing's every net force is within its limit when summed here from the positions, and a
 //! relaxation resumed from its state in the middle gives the bits of one that ran through.
 
-use crate::support::Scene;
+use crate::support::{paper_packing, Scene};
 use polypack_core::{Fire, FireModel, FireSpec, Force, Ratio, WallPower};
 use polypack_host::protocol::{pack, Hooks, Phase, RelaxSettings, StopCriterion, Watch};
-use polypack_host::setup::packing::{setup, Numerics, Packing};
+use polypack_host::setup::packing::{Numerics, Packing};
 use polypack_host::setup::physics::Physics;
 
 /// One sphere on the bottom wall under the top wall's load F, from overlaps 0.1 and 0.05:
@@ -164,15 +164,7 @@ fn relaxed_on(max_steps: Option<u64>, threads: usize) -> (Packing, Watch, Option
 }
 
 fn fresh() -> Packing {
-    setup(
-        &Physics::default(),
-        &polypack_host::setup::sizes::Sizes::Paper,
-        3.0,
-        300,
-        2,
-        &Numerics::default(),
-    )
-    .expect("setup")
+    paper_packing(&Physics::default(), 3.0, 300, 2, &Numerics::default()).expect("setup")
 }
 
 /// The relaxed packing's net forces, summed here in f64 from the positions (k_n = 1: the
@@ -185,12 +177,7 @@ fn a_relaxed_packing_balances_every_force_by_an_independent_sum() {
     let tol = RelaxSettings::default().tol;
     let n = p.sim.len();
     let side = p.box_len[0];
-    let pos: Vec<[f64; 3]> = p
-        .sim
-        .positions
-        .iter()
-        .map(|x| x.map(|c| c.to_num::<f64>()))
-        .collect();
+    let pos = p.positions_f64(1.0);
     let radius = |i: usize| p.reduced.diameters[p.sim.class_of(i)] / 2.0;
     let top = p.sim.wall.z.to_num::<f64>();
     let mut force = vec![[0.0f64; 3]; n];

@@ -2,12 +2,12 @@
 //! typed error, never NaN, a panic, a silent wrap or a hang. Each case prints one row of the
 //! stability table (`cargo test --test polypack stability -- --nocapture --test-threads 1`).
 
-use crate::support::Scene;
+use crate::support::{paper_packing, Scene};
 use polypack_core::{Body, Error, Length, Speed};
 use polypack_host::analysis::outputs::finish;
 use polypack_host::engine::step_error::StepError;
 use polypack_host::protocol::{compact, Hooks, RunError, StopCriterion, Watch};
-use polypack_host::setup::packing::{setup, Numerics, Packing, SpecValues};
+use polypack_host::setup::packing::{Numerics, Packing, SpecValues};
 use polypack_host::setup::physics::Physics;
 use std::time::Instant;
 
@@ -73,15 +73,7 @@ fn compact_case(case: &str, mut p: Packing, stop: &StopCriterion) -> Outcome {
 }
 
 fn packing(physics: &Physics, alpha: f64, n: usize, num: &Numerics) -> Packing {
-    setup(
-        physics,
-        &polypack_host::setup::sizes::Sizes::Paper,
-        alpha,
-        n,
-        1,
-        num,
-    )
-    .expect("setup")
+    paper_packing(physics, alpha, n, 1, num).expect("setup")
 }
 
 /// Everything finite and inside the cell.
@@ -316,15 +308,7 @@ fn a_box_narrower_than_d_max_and_zero_stress_are_refused_by_name() {
         stress: 0.0,
         ..Physics::default()
     };
-    let e = setup(
-        &zero,
-        &polypack_host::setup::sizes::Sizes::Paper,
-        1.0,
-        100,
-        1,
-        &Numerics::default(),
-    )
-    .expect_err("zero stress");
+    let e = paper_packing(&zero, 1.0, 100, 1, &Numerics::default()).expect_err("zero stress");
     assert!(e.0.contains("--sigma = 0"), "{e}");
     println!("| sigma = 0 | error: {e} | 0 | - | - | - |");
 }
@@ -336,15 +320,7 @@ fn a_time_step_above_the_bound_is_refused_with_the_bound() {
         dt_factor: 1.0,
         ..Numerics::default()
     };
-    let e = setup(
-        &Physics::default(),
-        &polypack_host::setup::sizes::Sizes::Paper,
-        1.0,
-        100,
-        1,
-        &num,
-    )
-    .expect_err("dt = contact time");
+    let e = paper_packing(&Physics::default(), 1.0, 100, 1, &num).expect_err("dt = contact time");
     assert!(
         e.0.contains("stability bound") && e.0.contains("the largest stable --dt-factor is 0.1837"),
         "{e}"

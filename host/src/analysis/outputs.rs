@@ -327,12 +327,7 @@ fn write_profiles(
         &["z_lo", "z_hi", "from_top_lo", "from_top_hi", "phi"],
         &rows,
     )?;
-    let positions: Vec<[f64; 3]> = p
-        .sim
-        .positions
-        .iter()
-        .map(|x| x.map(|c| c.to_num::<f64>()))
-        .collect();
+    let positions = p.positions_f64(1.0);
     // Every shell inside the cell: no farther than the window is from each wall.
     let margin = window.0.min(height - window.1);
     let r_max = (RDF_RANGE_DMAX * d_max)
@@ -368,12 +363,7 @@ fn npz_arrays(
 ) -> Vec<npz::Array> {
     let n = p.sim.len();
     let m = p.reduced.d_min;
-    let positions: Vec<f64> = p
-        .sim
-        .positions
-        .iter()
-        .flat_map(|x| x.map(|c| c.to_num::<f64>() * m))
-        .collect();
+    let positions: Vec<f64> = p.positions_f64(m).into_iter().flatten().collect();
     let radii: Vec<f64> = diameter.iter().map(|d| d / 2.0 * m).collect();
     let pairs: Vec<i64> = chains
         .iter()

@@ -38,8 +38,7 @@ pub(crate) fn lammps_dump(
         p.sim.wall.z.to_num::<f64>() * m
     );
     let _ = writeln!(s, "ITEM: ATOMS id type radius x y z contacts");
-    for i in 0..n {
-        let x = p.sim.positions[i].map(|c| c.to_num::<f64>() * m);
+    for (i, x) in p.positions_f64(m).into_iter().enumerate() {
         let _ = writeln!(
             s,
             "{} {} {:e} {:e} {:e} {:e} {}",
@@ -93,12 +92,7 @@ pub(crate) fn vtk(
     newtons: f64,
 ) -> String {
     let n = p.sim.len();
-    let pos: Vec<[f64; 3]> = p
-        .sim
-        .positions
-        .iter()
-        .map(|x| x.map(|c| c.to_num::<f64>()))
-        .collect();
+    let pos = p.positions_f64(1.0);
     let mut points = pos.clone();
     let mut lines = Vec::new();
     for c in chains {

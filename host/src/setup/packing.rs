@@ -106,6 +106,16 @@ impl Packing {
         self.reduced.diameters[c]
     }
 
+    /// Every particle's position in units of `d_min` (times `scale`, e.g. `d_min` in m for
+    /// SI), in the particle order of the output files.
+    pub fn positions_f64(&self, scale: f64) -> Vec<[f64; 3]> {
+        self.sim
+            .positions
+            .iter()
+            .map(|x| x.map(|c| c.to_num::<f64>() * scale))
+            .collect()
+    }
+
     /// Current packing fraction of the whole cell (bottom wall to top wall).
     pub fn phi(&self) -> f64 {
         self.particle_volume / (self.box_len[0] * self.box_len[1] * self.sim.wall.z.to_num::<f64>())
