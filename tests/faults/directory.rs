@@ -14,6 +14,19 @@ type Damage = fn(&Path);
 /// A named edit, the flags the rerun adds, and the message it must give.
 type Edit = (&'static str, Damage, &'static [&'static str], &'static str);
 
+/// Removes key `name`'s line from the `alpha-2` packing's record, as a record written before
+/// the key existed lacks it.
+fn drop_key(dir: &Path, name: &str) {
+    let p = dir.join("alpha-2/config.toml");
+    let t = fs::read_to_string(&p).expect("record");
+    let t: String = t
+        .lines()
+        .filter(|l| !l.starts_with(name))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    fs::write(&p, t).expect("write");
+}
+
 fn rerun(dir: &Path, extra: &[&str], message: &str) {
     let o = dir.to_str().expect("utf-8");
     let mut a = vec!["run", "--alpha", "2", "--seed", "1", "--out", o];
@@ -38,33 +51,15 @@ fn another_job_or_an_unreadable_record_is_refused_until_restart() {
         ),
         (
             "older contact law",
-            |d| {
-                // A record of a law-1 build: the same job but for the law, which it lacks.
-                let p = d.join("alpha-2/config.toml");
-                let t = fs::read_to_string(&p).expect("record");
-                let t: String = t
-                    .lines()
-                    .filter(|l| !l.starts_with("contact_law"))
-                    .map(|l| format!("{l}\n"))
-                    .collect();
-                fs::write(&p, t).expect("write");
-            },
+            // A record of a law-1 build: the same job but for the law, which it lacks.
+            |d| drop_key(d, "contact_law"),
             &[],
             "holds the packing of another job (config.toml differs: contact_law 1 -> 2)",
         ),
         (
             "FIRE with the wall in the shared power",
-            |d| {
-                // A record from before the wall had its own power test lacks the key.
-                let p = d.join("alpha-2/config.toml");
-                let t = fs::read_to_string(&p).expect("record");
-                let t: String = t
-                    .lines()
-                    .filter(|l| !l.starts_with("fire_wall"))
-                    .map(|l| format!("{l}\n"))
-                    .collect();
-                fs::write(&p, t).expect("write");
-            },
+            // A record from before the wall had its own power test lacks the key.
+            |d| drop_key(d, "fire_wall"),
             &[],
             "relax.fire_wall shared -> own",
         ),
