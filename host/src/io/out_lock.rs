@@ -7,6 +7,7 @@
 use crate::error::InputError;
 use std::fs::{self, File};
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 /// The file naming the process that holds the lock.
 pub const OWNER_FILE: &str = ".polypack.owner";
@@ -31,7 +32,7 @@ impl OutLock {
         };
         fs::create_dir_all(out).map_err(unwritable)?;
         let handle = File::open(out).map_err(unwritable)?;
-        match handle.try_lock() {
+        match try_lock_briefly(&handle) {
             Ok(()) => {}
             Err(fs::TryLockError::WouldBlock) => {
                 let owner = fs::read_to_string(out.join(OWNER_FILE)).unwrap_or_default();
@@ -69,6 +70,25 @@ impl OutLock {
     /// The locked directory.
     pub fn dir(&self) -> &Path {
         &self.dir
+    }
+}
+
+/// How long a held lock is retried before the directory counts as in use.
+const LOCK_PATIENCE: Duration = Duration::from_millis(1000);
+
+/// Tries the lock until it is free or [`LOCK_PATIENCE`] has passed. Why wait at all: a child
+/// forked by another thread of a process that held the lock for a moment (a Python program
+/// embedding polypack, a test harness) shares the lock until it execs, which under load can
+/// take milliseconds; a real owner holds it for its whole run.
+fn try_lock_briefly(handle: &File) -> Result<(), fs::TryLockError> {
+    let start = Instant::now();
+    loop {
+        match handle.try_lock() {
+            Err(fs::TryLockError::WouldBlock) if start.elapsed() < LOCK_PATIENCE => {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            other => return other,
+        }
     }
 }
 
