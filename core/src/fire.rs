@@ -18,7 +18,7 @@
 //! its force is a sum over ~N^(2/3) contacts and its oscillation on them can carry as much
 //! power as all particles together. In the global sum of FIRE 2.0 ([`WallPower::Shared`]) its
 //! uphill half-periods then turn `P` negative and stop every particle: in a 25,000-sphere
-//! packing 35 times per 1000 iterations, holding `dt` at a third of its ceiling, so the
+//! packing 35 times per 1000 iterations, holding `dt` at 3–5× dt0 against its 9.2×, so the
 //! packing froze far from balance. Stopping the wall alone removes that coupling; the rest
 //! point is the same.
 //!
