@@ -14,14 +14,24 @@ const SECTIONS: [&str; 4] = ["physics", "numerics", "stop", "relax"];
 
 /// Keys added after polypack first wrote records, whose default changed what a run does, with
 /// the value polypack ran with before them: a record (a file with polypack's `version` line)
-/// that lacks one means that value, not today's default.
-const BEFORE_THE_KEY: &[(&str, &str, Value)] = &[
-    ("stop", "settle_drag", Value::Real(0.0)),
-    ("stop", "wall_tol", Value::Real(0.0)),
-    ("relax", "relax", Value::Name("damped")),
-    ("", "contact_law", Value::Count(1)),
-    ("relax", "fire_wall", Value::Name("shared")),
+/// that lacks one means that value, not today's default. Where the last field is true, the
+/// job hash leaves the key out at that value, so those records keep the hash they were
+/// written with ([`keeps_the_old_hash`]).
+const BEFORE_THE_KEY: &[(&str, &str, Value, bool)] = &[
+    ("stop", "settle_drag", Value::Real(0.0), false),
+    ("stop", "wall_tol", Value::Real(0.0), false),
+    ("relax", "relax", Value::Name("damped"), false),
+    ("", "contact_law", Value::Count(1), true),
+    ("relax", "fire_wall", Value::Name("shared"), true),
 ];
+
+/// Whether `key` at `value` is left out of the job hash: the value of records written before
+/// the key existed, for a key whose hash counts only from then on.
+pub fn keeps_the_old_hash(key: &Key, value: Value) -> bool {
+    BEFORE_THE_KEY.iter().any(|&(section, name, v, keeps)| {
+        keeps && key.section == section && key.name == name && value == v
+    })
+}
 
 /// The settings of one file, and which keys it set.
 #[derive(Debug, Clone, Default)]
@@ -132,7 +142,7 @@ pub fn parse(text: &str, file: &Path) -> Result<FileSettings, InputError> {
         }
     }
     if record {
-        for &(section, name, v) in BEFORE_THE_KEY {
+        for &(section, name, v, _) in BEFORE_THE_KEY {
             if let (false, Some(key)) = (settings.has(section, name), find(section, name)) {
                 settings.entries.push((key, v));
             }

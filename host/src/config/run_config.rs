@@ -2,13 +2,13 @@
 //! as TOML next to the results so the packing can be rerun exactly and a resume can check it
 //! is continuing the same job.
 
+use crate::config::file::keeps_the_old_hash;
 use crate::config::keys::{Role, KEYS};
 use crate::io::checkpoint::JobId;
 use crate::protocol::{Method, RelaxSettings, StopCriterion};
 use crate::setup::packing::Numerics;
 use crate::setup::physics::Physics;
 use crate::setup::sizes::Sizes;
-use polypack_core::WallPower;
 
 /// Inputs of one packing.
 #[derive(Debug, Clone, PartialEq)]
@@ -112,19 +112,17 @@ impl RunConfig {
     /// trajectory. `--max-steps` only decides when to give up, so it is left out: raising it
     /// continues the same job. The `[relax]` keys are part of a FIRE job only (a damped job's
     /// hash is the one it had before they existed), and a FIRE job shares its compaction with
-    /// no other job: its compaction ends at its own trigger. `contact_law` is part of every
-    /// job but law 1's (whose records predate the key and keep their hash).
+    /// no other job: its compaction ends at its own trigger. A key added after records existed
+    /// is left out at the value those records mean (law 1's `contact_law`, FIRE's shared
+    /// `fire_wall`), so they keep their hash.
     pub fn identity(&self) -> JobId {
         let fire = self.relax.method == Method::Fire;
         let mut h = Fields::default();
         let mut compaction = None;
         for key in KEYS {
-            // Law 1's records predate the key: their hash is the one they were written with.
-            if key.name == "contact_law" && self.contact_law == 1 {
-                continue;
-            }
-            // So do FIRE records from before the wall had its own power test.
-            if key.name == "fire_wall" && self.relax.wall_power == WallPower::Shared {
+            // Law 1's records and FIRE records from before the wall's own power test predate
+            // their keys: their hash is the one they were written with.
+            if keeps_the_old_hash(key, (key.get)(self)) {
                 continue;
             }
             match key.role {
@@ -242,7 +240,9 @@ mod tests {
             ("fire_mass", |c| {
                 c.relax.masses = crate::protocol::Masses::Equal
             }),
-            ("fire_wall", |c| c.relax.wall_power = WallPower::Shared),
+            ("fire_wall", |c| {
+                c.relax.wall_power = polypack_core::WallPower::Shared
+            }),
         ];
         let settle: Vec<Change> = vec![
             ("settle_drag", |c| c.stop.settle_drag = 0.0),
