@@ -162,3 +162,23 @@ pub fn paper_packing(
 ) -> Result<Packing, InputError> {
     setup(physics, &Sizes::Paper, alpha, n, seed, num)
 }
+
+/// A FIRE model of one class on `model`: `dt` up to 5 × the model's, each body's force limit
+/// `limit` (particles and the top wall), the wall in the power test as `wall_power` says.
+pub fn fire_model(
+    model: &polypack_core::Model,
+    limit: f64,
+    wall_power: polypack_core::WallPower,
+) -> Result<polypack_core::FireModel, polypack_core::Error> {
+    use polypack_core::{FireModel, FireSpec, Force, Ratio};
+    FireModel::new(
+        model,
+        &FireSpec {
+            dt_max: Ratio::from_num(5),
+            masses: &[],
+            force_limits: &[Force::from_num(limit)],
+            wall_limit: Force::from_num(limit),
+            wall_power,
+        },
+    )
+}

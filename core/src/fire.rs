@@ -366,6 +366,29 @@ pub fn decide(fm: &FireModel, fire: &mut Fire, sums: &FireSums) -> FireMove {
     }
 }
 
+/// Step 2 for the particles and the wall: updates `fire` from the particles' sums, the
+/// wall's and their total `all`, as [`FireModel`]'s [`WallPower`] says, and returns the
+/// particles' move and the wall's.
+pub fn decide_moves(
+    fm: &FireModel,
+    fire: &mut Fire,
+    particles: &FireSums,
+    wall: &FireSums,
+    all: &FireSums,
+) -> (FireMove, FireMove) {
+    let old_scale = fire.scale;
+    match fm.wall_power {
+        WallPower::Shared => {
+            let mv = decide(fm, fire, all);
+            (mv, mv)
+        }
+        WallPower::Own => {
+            let mv = decide(fm, fire, particles);
+            (mv, wall_move(&mv, old_scale, wall))
+        }
+    }
+}
+
 /// The wall's move under its own power test ([`WallPower::Own`]): the particles' `dt`, no
 /// mixing; uphill (`P_w ≤ 0`), half a step back at the previous `dt` (`old_scale`) and `v = 0`.
 fn wall_move(particles: &FireMove, old_scale: u64, wall: &FireSums) -> FireMove {
@@ -526,7 +549,7 @@ pub fn drift_wall(model: &Model, mv: &FireMove, wall: &mut TopWall, vz: Speed) {
 }
 
 /// What a relaxation iteration found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct FireReport {
     /// The neighbour list was rebuilt first.
     pub rebuilt: bool,
@@ -568,16 +591,7 @@ pub(crate) fn fire_step<C: ClassMap>(
         });
     }
     let mut next = *fire;
-    let (mv, wall_mv) = match fm.wall_power {
-        WallPower::Shared => {
-            let mv = decide(fm, &mut next, &sums);
-            (mv, mv)
-        }
-        WallPower::Own => {
-            let mv = decide(fm, &mut next, &particles);
-            (mv, wall_move(&mv, fire.scale, &wall))
-        }
-    };
+    let (mv, wall_mv) = decide_moves(fm, &mut next, &particles, &wall, &sums);
     kick_particles(
         model,
         fm,

@@ -2,7 +2,7 @@
 //! reports, whatever thread meets it first, the steps after it, and many short calls with
 //! the caller's edits between them.
 
-use crate::support::{paper_packing, Scene};
+use crate::support::{fire_model, paper_packing, Scene};
 use polypack_core::{Body, Error};
 use polypack_host::engine::step_error::StepError;
 
@@ -169,5 +169,80 @@ fn short_calls_with_edits_between_them_give_the_same_bits_on_any_number_of_threa
         for (k, (a, b)) in serial.iter().zip(&states).enumerate() {
             assert!(a == b, "threads {threads:?} differ after call {k}");
         }
+    }
+}
+
+/// FIRE iterations failing in the kick, in blocks far apart: two pairs planted in a stack of
+/// just touching spheres push apart, each sphere moving along its force just below the speed
+/// limit, so FIRE's mixing keeps its speed and the kick takes it over. Every thread count
+/// reports the lowest sphere, as one thread does, and leaves the state and the FIRE state as
+/// they were; an overlap beyond a contact's fails in the force phase, the same way.
+#[test]
+fn a_failing_fire_iteration_reports_the_same_error_on_any_number_of_threads() {
+    use polypack_core::{Fire, WallPower};
+    let scene = Scene::default();
+    let limit = scene.model().speed_limit().to_num::<f64>();
+    for pairs in [vec![(390, 391), (10, 11)], vec![(250, 251), (120, 121)]] {
+        // No jiggle: the planted pairs' forces are the only ones, so the mixing's
+        // `|v| F_i / |F|` is each sphere's own speed.
+        let mut pos: Vec<[f64; 3]> = (0..400)
+            .map(|n| {
+                [
+                    (n % 10) as f64 + 0.5,
+                    (n / 10 % 10) as f64 + 0.5,
+                    (n / 100) as f64 + 0.5,
+                ]
+            })
+            .collect();
+        let mut vel = vec![[0.0; 3]; pos.len()];
+        for &(a, b) in &pairs {
+            // b 0.9 d from a: the pair pushes apart along x, and each moves along its force.
+            pos[b] = [pos[a][0] + 0.9, pos[a][1], pos[a][2]];
+            vel[a][0] = -(limit - 1e-4);
+            vel[b][0] = limit - 1e-4;
+        }
+        let run = |threads: usize| {
+            let mut sim = scene.sim(vec![], &pos, &vel, 4.5);
+            sim.set_threads(threads);
+            let fm = fire_model(&sim.model, 1e-6, WallPower::Own).expect("fire model");
+            let mut fire = Fire::default();
+            let before = (sim.positions.clone(), sim.velocities.clone(), sim.wall);
+            let r = sim.relax(&fm, &mut fire, 3, true).map(|o| o.iterations);
+            assert_eq!(
+                (sim.positions.clone(), sim.velocities.clone(), sim.wall),
+                before,
+                "{threads} threads: the state is left as it was"
+            );
+            assert_eq!(fire, Fire::default(), "{threads} threads: FIRE as it was");
+            r
+        };
+        let serial = run(1);
+        let lowest = pairs.iter().map(|&(a, _)| a).min().expect("a pair");
+        assert!(
+            matches!(serial, Err(StepError::Core(Error::BlowUp { body: Body::Particle(p), .. })) if p == lowest),
+            "{pairs:?}: {serial:?}"
+        );
+        for threads in [2, 3, 4] {
+            assert_eq!(run(threads), serial, "{pairs:?}, {threads} threads");
+        }
+    }
+    let pos = stack(&[(350, 351), (200, 201)]);
+    let fire_error = |threads: usize| {
+        let mut sim = scene.sim(vec![], &pos, &vec![[0.0; 3]; pos.len()], 4.5);
+        sim.set_threads(threads);
+        let fm = fire_model(&sim.model, 1e-6, WallPower::Own).expect("fire model");
+        sim.relax(&fm, &mut Fire::default(), 3, true)
+            .map(|o| o.iterations)
+    };
+    let serial = fire_error(1);
+    assert!(
+        matches!(
+            serial,
+            Err(StepError::Core(Error::ExcessiveOverlap { i: 200, .. }))
+        ),
+        "{serial:?}"
+    );
+    for threads in [2, 3, 4] {
+        assert_eq!(fire_error(threads), serial, "{threads} threads");
     }
 }

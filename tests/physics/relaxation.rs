@@ -3,8 +3,8 @@
 //! packing's every net force is within its limit when summed here from the positions, and a
 //! relaxation resumed from its state in the middle gives the bits of one that ran through.
 
-use crate::support::{paper_packing, Scene};
-use polypack_core::{Fire, FireModel, FireSpec, Force, Ratio, WallPower};
+use crate::support::{fire_model, paper_packing, Scene};
+use polypack_core::{Fire, WallPower};
 use polypack_host::protocol::{pack, Hooks, Phase, RelaxSettings, StopCriterion, Watch};
 use polypack_host::setup::packing::{Numerics, Packing};
 use polypack_host::setup::physics::Physics;
@@ -23,17 +23,7 @@ fn a_pressed_sphere_relaxes_to_overlap_f_over_k() {
     };
     let mut sim = scene.sim(vec![], &[[5.0, 5.0, 0.4]], &[[0.0; 3]], 0.85);
     let tol = 1e-3;
-    let fm = FireModel::new(
-        &sim.model,
-        &FireSpec {
-            dt_max: Ratio::from_num(5),
-            masses: &[],
-            force_limits: &[Force::from_num(tol * load)],
-            wall_limit: Force::from_num(tol * load),
-            wall_power: WallPower::Own,
-        },
-    )
-    .expect("fire model");
+    let fm = fire_model(&sim.model, tol * load, WallPower::Own).expect("fire model");
     let mut fire = Fire::default();
     let out = sim.relax(&fm, &mut fire, 100_000, true).expect("relaxes");
     assert!(out.relaxed, "not relaxed in {} iterations", out.iterations);
@@ -71,17 +61,7 @@ fn the_wall_alone_stops_when_only_it_moves_uphill() {
         let mut sim = scene.sim(vec![], &pos, &vel, 0.85);
         sim.wall.vz = polypack_core::Speed::from_num(v_wall);
         let z0 = sim.wall.z.to_num::<f64>();
-        let fm = FireModel::new(
-            &sim.model,
-            &FireSpec {
-                dt_max: Ratio::from_num(5),
-                masses: &[],
-                force_limits: &[Force::from_num(1e-6)],
-                wall_limit: Force::from_num(1e-6),
-                wall_power: power,
-            },
-        )
-        .expect("fire model");
+        let fm = fire_model(&sim.model, 1e-6, power).expect("fire model");
         let mut fire = Fire::default();
         sim.relax(&fm, &mut fire, 1, false).expect("one iteration");
         let vz = sim.velocities[1][2].to_num::<f64>();
@@ -111,17 +91,7 @@ fn fire_refuses_a_damped_model() {
         ..Scene::default()
     };
     let model = scene.model();
-    let e = FireModel::new(
-        &model,
-        &FireSpec {
-            dt_max: Ratio::from_num(5),
-            masses: &[],
-            force_limits: &[Force::from_num(1e-6)],
-            wall_limit: Force::from_num(1e-6),
-            wall_power: WallPower::Own,
-        },
-    )
-    .expect_err("damped");
+    let e = fire_model(&model, 1e-6, WallPower::Own).expect_err("damped");
     assert!(e.to_string().contains("damping"), "{e}");
 }
 
@@ -131,7 +101,7 @@ fn relaxed(max_steps: Option<u64>) -> (Packing, Watch, Option<u64>) {
     relaxed_on(max_steps, 1)
 }
 
-/// [`relaxed`] with the dynamic steps on `threads` threads.
+/// [`relaxed`] with its steps and FIRE iterations on `threads` threads.
 fn relaxed_on(max_steps: Option<u64>, threads: usize) -> (Packing, Watch, Option<u64>) {
     let mut p = fresh();
     p.sim.set_threads(threads);
@@ -272,8 +242,9 @@ fn a_relaxation_resumed_from_a_checkpoint_in_its_middle_gives_the_same_bits() {
     assert_eq!(resumed.sim.wall, through.sim.wall);
 }
 
-/// The whole default protocol gives the same bits with its dynamic steps on 1, 2 and 3
-/// threads (the relaxation's sums are exact integers, so they do not depend on the split).
+/// The whole default protocol gives the same bits with its steps and FIRE iterations on 1, 2
+/// and 3 threads (the relaxation's sums are exact integers, so they do not depend on the
+/// split).
 #[test]
 fn the_default_protocol_gives_the_same_bits_on_any_number_of_threads() {
     let (one, _, _) = relaxed_on(None, 1);

@@ -105,7 +105,7 @@ pub fn pack(
                 dt_scale: FireModel::dt_scale(&watch.fire).to_num::<f64>(),
             },
             rate: (p.sim.steps - start_step) as f64 / elapsed,
-            threads: 1,
+            threads: p.sim.threads(),
         });
         if watch.phase == Phase::Relaxed {
             return Ok(());

@@ -232,11 +232,7 @@ impl Simulation {
 
     /// Runs up to `n` steps, stopping at the first error. Returns the last report.
     pub fn run(&mut self, n: u64) -> Result<StepReport, StepError> {
-        if let Some(threads) = self.share.as_ref().map(|s| s.per_packing()) {
-            if threads != self.threads() {
-                self.use_threads(threads);
-            }
-        }
+        self.follow_share();
         self.reorder(Direction::Gather);
         let mut report = Ok(StepReport::default());
         let mut done = 0;
@@ -255,6 +251,15 @@ impl Simulation {
         match report {
             Ok(r) => Ok(r),
             Err(e) => Err(self.error_in_id_order(e)),
+        }
+    }
+
+    /// Takes this packing's current part of its thread share, if it follows one.
+    pub(super) fn follow_share(&mut self) {
+        if let Some(threads) = self.share.as_ref().map(|s| s.per_packing()) {
+            if threads != self.threads() {
+                self.use_threads(threads);
+            }
         }
     }
 
@@ -398,12 +403,8 @@ impl Simulation {
                 };
                 let mut r = Ok(report);
                 if let Some(engine) = &mut self.engine {
-                    let mut parts = crate::engine::threaded::Parts {
-                        positions: &mut *state.positions,
-                        velocities: &mut *state.velocities,
-                        wall: &mut *state.wall,
-                        neighbors: &mut ws.neighbors,
-                    };
+                    let mut parts =
+                        crate::engine::threaded::Parts::of(&mut state, &mut ws.neighbors);
                     let (k, result) = engine.run(&self.model, classes, &mut parts, n - done);
                     done += k;
                     self.steps += k;

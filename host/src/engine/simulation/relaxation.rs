@@ -1,8 +1,10 @@
 //! FIRE relaxation iterations of a [`Simulation`] (the core's [`polypack_core::fire`]), in
 //! the same storage order and with the same buffer growth as its dynamic steps.
 //!
-//! The iterations run on one thread: their sums are exact integers, so the bits are those of
-//! any split, and a sweep keeps both cores busy with its packings.
+//! The iterations run on the packing's threads, as its dynamic steps do: their sums are
+//! exact integers, so the bits are those of one thread (`engine::threaded::fire_phases`). A
+//! failed iteration leaves the state as it was, and is done again on one thread, which meets
+//! the error a one-thread run meets.
 
 use super::Simulation;
 use crate::engine::step_error::StepError;
@@ -114,6 +116,7 @@ impl Simulation {
         n: u64,
         test: bool,
     ) -> Result<RelaxOutcome, StepError> {
+        self.follow_share();
         self.reorder(Direction::Gather);
         let mut outcome = Ok(RelaxOutcome::default());
         while let Ok(done) = outcome {
@@ -146,7 +149,7 @@ impl Simulation {
         with_classes!(self, classes => self.relax_with(classes, fm, fire, n, test))
     }
 
-    fn relax_with<C: ClassMap>(
+    fn relax_with<C: ClassMap + Sync>(
         &mut self,
         classes: &C,
         fm: &FireModel,
@@ -168,6 +171,39 @@ impl Simulation {
                     damp: &mut self.damp,
                     neighbors,
                 };
+                let mut threaded = Ok(());
+                if let Some(engine) = &mut self.engine {
+                    let mut parts =
+                        crate::engine::threaded::Parts::of(&mut state, &mut ws.neighbors);
+                    let (k, result) = engine.relax(
+                        &self.model,
+                        classes,
+                        fm,
+                        fire,
+                        &mut parts,
+                        n - outcome.iterations,
+                        test,
+                    );
+                    outcome.iterations += k;
+                    self.steps += k;
+                    match result {
+                        Ok(report) => {
+                            outcome.sums = report.sums;
+                            outcome.relaxed = report.relaxed;
+                        }
+                        // The one-thread iteration below meets the core's error itself.
+                        Err(StepError::Core(_)) => {}
+                        Err(e) => threaded = Err(e),
+                    }
+                }
+                if let Err(e) = threaded {
+                    self.list_state = ws.neighbors.state();
+                    return Err(e);
+                }
+                if outcome.relaxed || outcome.iterations >= n {
+                    self.list_state = ws.neighbors.state();
+                    return Ok(outcome);
+                }
                 let r = Stepper::new(&self.model, classes, &mut state, &mut ws).and_then(
                     |mut stepper| {
                         while outcome.iterations < n {

@@ -1,4 +1,5 @@
-//! Stepping on several threads, bit-identical to [`polypack_core::step()`].
+//! Stepping on several threads, bit-identical to [`polypack_core::step()`] and to the core's
+//! FIRE iterations (`fire_phases`, which reuses the force phase below).
 //!
 //! A step has three parallel phases, separated by barriers; each phase's work is cut into
 //! [`BLOCKS_PER_WORKER`] blocks per worker and shared as [`crate::engine::threaded::work_sharing`] describes:
@@ -24,6 +25,7 @@
 //! a protocol checking often makes, costs little more than its steps: at 27,000 spheres
 //! the 2-thread call's own cost went from ~1.4 ms to ~0.75 ms (`run(1)` against `run(20)`).
 
+mod fire_phases;
 mod phases;
 mod rebuild;
 pub mod shared_sums;
@@ -39,10 +41,11 @@ use crate::engine::threaded::spin_barrier::SpinBarrier;
 use crate::engine::threaded::work_sharing::{
     equal_ranges, force_ranges, Footprints, Segments, BLOCKS_PER_WORKER,
 };
-use phases::{apply_moves, finish_step, worker_step, Kicked};
+use fire_phases::FireIteration;
+use phases::{apply_moves, DynamicStep, Kicked};
 use polypack_core::{
-    check_state, wrap_positions, Checked, ClassMap, Length, Model, NeighborList, Speed, StepReport,
-    TopWall, Vectors,
+    check_state, wrap_positions, Checked, ClassMap, Fire, FireModel, FireReport, Length, Model,
+    NeighborList, Speed, StepReport, TopWall, Vectors,
 };
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -178,6 +181,21 @@ pub struct Parts<'s, 'l> {
     pub neighbors: &'s mut NeighborList<'l>,
 }
 
+impl<'s, 'l> Parts<'s, 'l> {
+    /// The parts of a core state and the list of its workspace.
+    pub fn of(
+        state: &'s mut polypack_core::State<'_>,
+        neighbors: &'s mut NeighborList<'l>,
+    ) -> Self {
+        Parts {
+            positions: &mut *state.positions,
+            velocities: &mut *state.velocities,
+            wall: &mut *state.wall,
+            neighbors,
+        }
+    }
+}
+
 /// The state as the workers see it. The particles' arrays are written block by block in the
 /// drift phase; the rest by worker 0 only while the others wait.
 struct Shared<'s, 'l> {
@@ -196,6 +214,8 @@ struct Work<'a> {
     scratch: &'a [Scratch],
     kick_blocks: Vec<Range<usize>>,
     force: Segments,
+    /// A FIRE iteration's sums phase (its kick phase takes `kick`).
+    sums: Segments,
     kick: Segments,
     drift: Segments,
     search: Segments,
@@ -270,6 +290,24 @@ fn first_failure(slots: &[Failure]) -> Option<StepError> {
     first.map(|(_, e)| e)
 }
 
+/// What the workers do once the neighbour list is ready: a dynamic step or a FIRE iteration.
+trait Iteration: Sync {
+    /// What an iteration reports.
+    type Report: Default;
+    /// Worker `t > 0`'s part of one iteration (every worker passes the same barriers).
+    fn worker<C: ClassMap>(&self, model: &Model, classes: &C, crew: &Crew<'_, '_, '_>, t: usize);
+    /// Worker 0's part: its share of the work and the checks between the phases.
+    fn lead<C: ClassMap>(
+        &self,
+        model: &Model,
+        classes: &C,
+        crew: &Crew<'_, '_, '_>,
+        rebuilt: bool,
+    ) -> Result<Self::Report, StepError>;
+    /// Whether the call ends at this report without counting it (a relaxed state).
+    fn ends(report: &Self::Report) -> bool;
+}
+
 impl Engine {
     /// Runs up to `n` steps on [`Engine::threads`] workers (the caller's thread among them).
     /// Returns the number of steps done and the last report or the first error (the state is
@@ -281,6 +319,39 @@ impl Engine {
         parts: &mut Parts<'_, '_>,
         n: u64,
     ) -> (u64, Result<StepReport, StepError>) {
+        self.call(model, classes, parts, n, &DynamicStep)
+    }
+
+    /// Runs up to `n` FIRE iterations under `fm` on the workers, or until every body is within
+    /// its limit when `test`, the same bits as the core's one-thread iterations
+    /// ([`polypack_core::Stepper::fire_step`]): the sums are exact integers, so no split
+    /// changes them. Returns the iterations done and the last report or the first error;
+    /// `fire` and the state are those of the last completed iteration.
+    #[allow(clippy::too_many_arguments)]
+    pub fn relax<C: ClassMap + Sync>(
+        &mut self,
+        model: &Model,
+        classes: &C,
+        fm: &FireModel,
+        fire: &mut Fire,
+        parts: &mut Parts<'_, '_>,
+        n: u64,
+        test: bool,
+    ) -> (u64, Result<FireReport, StepError>) {
+        let iteration = FireIteration::new(fm, *fire, test);
+        let outcome = self.call(model, classes, parts, n, &iteration);
+        *fire = iteration.into_fire();
+        outcome
+    }
+
+    fn call<C: ClassMap + Sync, K: Iteration>(
+        &mut self,
+        model: &Model,
+        classes: &C,
+        parts: &mut Parts<'_, '_>,
+        n: u64,
+        kind: &K,
+    ) -> (u64, Result<K::Report, StepError>) {
         let checked = match check_state(
             model,
             &parts.positions[..],
@@ -290,7 +361,7 @@ impl Engine {
             Ok(c) => c,
             Err(e) => return (0, Err(StepError::Core(e))),
         };
-        let outcome = self.run_checked(model, classes, parts, n, checked);
+        let outcome = self.run_checked(model, classes, parts, n, checked, kind);
         // The steps leave positions unwrapped between list builds.
         parts
             .neighbors
@@ -298,14 +369,15 @@ impl Engine {
         outcome
     }
 
-    fn run_checked<C: ClassMap + Sync>(
+    fn run_checked<C: ClassMap + Sync, K: Iteration>(
         &mut self,
         model: &Model,
         classes: &C,
         parts: &mut Parts<'_, '_>,
         n: u64,
         checked: Checked,
-    ) -> (u64, Result<StepReport, StepError>) {
+        kind: &K,
+    ) -> (u64, Result<K::Report, StepError>) {
         let threads = self.threads();
         let np = parts.positions.len();
         let kick_blocks = threads * BLOCKS_PER_WORKER;
@@ -345,6 +417,7 @@ impl Engine {
                 scratch: &self.scratch,
                 kick_blocks: kick_ranges,
                 force: Segments::new(threads),
+                sums: Segments::new(threads),
                 kick: Segments::new(threads),
                 drift: Segments::new(threads),
                 search: Segments::new(threads),
@@ -373,9 +446,9 @@ impl Engine {
         let outcome = pool.in_place_scope(|s| {
             for t in 1..threads {
                 let crew = &crew;
-                s.spawn(move |_| helper(model, classes, crew, t));
+                s.spawn(move |_| helper(model, classes, crew, t, kind));
             }
-            lead(model, classes, &crew, n)
+            lead(model, classes, &crew, n, kind)
         });
         self.pool = Some(pool);
         // Every successful step leaves the sums zero; a failed one may leave some behind.
@@ -433,7 +506,13 @@ impl Crew<'_, '_, '_> {
 
 /// Worker `t > 0` for one call: copies its part of the state in, then follows worker 0's
 /// lead step by step, then copies its part out.
-fn helper<C: ClassMap>(model: &Model, classes: &C, crew: &Crew<'_, '_, '_>, t: usize) {
+fn helper<C: ClassMap, K: Iteration>(
+    model: &Model,
+    classes: &C,
+    crew: &Crew<'_, '_, '_>,
+    t: usize,
+    kind: &K,
+) {
     let failure = &crew.failures[t];
     record(failure, crew.copy_own(t, true).map_err(|e| (0, e)));
     crew.barrier.wait(); // the state is in
@@ -454,20 +533,22 @@ fn helper<C: ClassMap>(model: &Model, classes: &C, crew: &Crew<'_, '_, '_>, t: u
                 continue;
             }
         }
-        worker_step(model, classes, crew, || {}, t);
+        kind.worker(model, classes, crew, t);
     }
     // Nothing can fail after the last barrier but a poisoned lock, which worker 0 reports.
     let _ = crew.copy_own(t, false);
 }
 
-/// Worker 0 for one call: copies its part in, prepares and checks up to `n` steps, rebuilds
-/// the list when due, then copies its part out and takes the last step's moves.
-fn lead<C: ClassMap>(
+/// Worker 0 for one call: copies its part in, prepares and checks up to `n` steps (until one
+/// [`Iteration::ends`] the call), rebuilds the list when due, then copies its part out and
+/// takes the last step's moves.
+fn lead<C: ClassMap, K: Iteration>(
     model: &Model,
     classes: &C,
     crew: &Crew<'_, '_, '_>,
     n: u64,
-) -> (u64, Result<StepReport, StepError>) {
+    kind: &K,
+) -> (u64, Result<K::Report, StepError>) {
     let (shared, work, barrier, failures) =
         (&crew.shared, &crew.work, &crew.barrier, &crew.failures);
     let np = work.kick_blocks.last().map_or(0, |r| r.end);
@@ -477,7 +558,7 @@ fn lead<C: ClassMap>(
     let mut done = 0u64;
     let mut last = match first_failure(failures) {
         Some(e) => Err(e),
-        None => Ok(StepReport::default()),
+        None => Ok(K::Report::default()),
     };
     while done < n && last.is_ok() {
         let prepared = (|| -> Result<bool, StepError> {
@@ -499,7 +580,13 @@ fn lead<C: ClassMap>(
                 break;
             }
         };
-        for segments in [&work.force, &work.kick, &work.drift, &work.search] {
+        for segments in [
+            &work.force,
+            &work.sums,
+            &work.kick,
+            &work.drift,
+            &work.search,
+        ] {
             segments.refill();
         }
         crew.rebuilding.store(rebuilt, Ordering::Release);
@@ -527,31 +614,14 @@ fn lead<C: ClassMap>(
                 break;
             }
         }
-        let mut report = Err(WORKER_PANICKED);
-        worker_step(
-            model,
-            classes,
-            crew,
-            || {
-                report = match first_failure(failures) {
-                    Some(e) => Err(e),
-                    None => match shared.write() {
-                        Ok(mut sh) => finish_step(model, &mut sh, work.scratch),
-                        Err(_) => Err(WORKER_PANICKED),
-                    },
-                };
-                crew.commit.store(report.is_ok(), Ordering::Release);
-            },
-            0,
-        );
-        // A drift phase's failure (a panicked worker) surfaces after the step.
-        if let Some(e) = first_failure(failures) {
-            report = Err(e);
-        }
-        match report {
+        match kind.lead(model, classes, crew, rebuilt) {
+            Ok(r) if K::ends(&r) => {
+                last = Ok(r);
+                break;
+            }
             Ok(r) => {
                 done += 1;
-                last = Ok(StepReport { rebuilt, ..r });
+                last = Ok(r);
             }
             Err(e) => last = Err(e),
         }

@@ -1,7 +1,9 @@
 //! One step's phases on worker `t` (see the module above for what each does and why), and
 //! worker 0's check of the step between the kick and the drift phase.
 
-use super::{record, Crew, Scratch, Shared, Work, KICK_KEYS, WORKER_PANICKED};
+use super::{
+    first_failure, record, Crew, Iteration, Scratch, Shared, Work, KICK_KEYS, WORKER_PANICKED,
+};
 use crate::engine::step_error::StepError;
 use crate::engine::threaded::work_sharing::mask_bit;
 use polypack_core::error::{Body, Error};
@@ -11,11 +13,61 @@ use polypack_core::{
 };
 use std::sync::atomic::Ordering;
 
+/// A dynamic step ([`polypack_core::step()`]).
+pub(super) struct DynamicStep;
+
+impl Iteration for DynamicStep {
+    type Report = StepReport;
+
+    fn worker<C: ClassMap>(&self, model: &Model, classes: &C, crew: &Crew<'_, '_, '_>, t: usize) {
+        worker_step(model, classes, crew, || {}, t);
+    }
+
+    fn lead<C: ClassMap>(
+        &self,
+        model: &Model,
+        classes: &C,
+        crew: &Crew<'_, '_, '_>,
+        rebuilt: bool,
+    ) -> Result<StepReport, StepError> {
+        let mut report = Err(WORKER_PANICKED);
+        worker_step(
+            model,
+            classes,
+            crew,
+            || {
+                report = match first_failure(&crew.failures) {
+                    Some(e) => Err(e),
+                    None => match crew.shared.write() {
+                        Ok(mut sh) => finish_step(model, &mut sh, crew.work.scratch),
+                        Err(_) => Err(WORKER_PANICKED),
+                    },
+                };
+                crew.commit.store(report.is_ok(), Ordering::Release);
+            },
+            0,
+        );
+        // A drift phase's failure (a panicked worker) surfaces after the step.
+        if let Some(e) = first_failure(&crew.failures) {
+            report = Err(e);
+        }
+        report.map(|r| StepReport { rebuilt, ..r })
+    }
+
+    fn ends(_: &StepReport) -> bool {
+        false
+    }
+}
+
 /// A kick block's new velocities and dashpot sums, from the kick phase to the drift phase.
 #[derive(Debug, Clone, Default)]
 pub(super) struct Kicked {
     pub(super) new_v: Vec<[i64; 3]>,
     pub(super) damp: Vec<i64>,
+    /// FIRE: the block's sums (step 1), from the sums phase to worker 0.
+    pub(super) fire_sums: polypack_core::FireSums,
+    /// FIRE: the block's first particle.
+    pub(super) first: usize,
 }
 
 fn sum_overflow(quantity: &'static str, body: Body) -> StepError {
@@ -63,6 +115,35 @@ pub(super) fn force_phase<C: ClassMap>(
     Ok(())
 }
 
+/// Takes every worker's sums over kick block `b` (where that worker added any) into the
+/// block's buffer `k`, leaving them zero for the next step.
+pub(super) fn gather(
+    model: &Model,
+    work: &Work<'_>,
+    b: usize,
+    k: &mut Kicked,
+) -> Result<(), Error> {
+    let range = work.kick_blocks[b].clone();
+    k.new_v.resize(range.len(), [0; 3]);
+    k.damp
+        .resize(if model.damped() { range.len() } else { 0 }, 0);
+    let mut first = true;
+    for sc in work.scratch {
+        let (word, bit) = mask_bit(b);
+        if sc.touched[word].load(Ordering::Relaxed) & bit == 0 {
+            continue;
+        }
+        sc.sums.take_forces(range.clone(), &mut k.new_v, first)?;
+        sc.sums.take_damp(range.clone(), &mut k.damp, first)?;
+        first = false;
+    }
+    if first {
+        k.new_v.fill([0; 3]);
+        k.damp.fill(0);
+    }
+    Ok(())
+}
+
 /// Phase 2 for worker `t`: for each block it takes, takes every worker's sums over the block
 /// (where that worker added any) and kicks the block's velocities into the block's buffer.
 pub(super) fn kick_phase<C: ClassMap>(
@@ -78,27 +159,7 @@ pub(super) fn kick_phase<C: ClassMap>(
         let range = work.kick_blocks[b].clone();
         let mut k = work.kicked(b).map_err(panicked)?;
         let k = &mut *k;
-        k.new_v.resize(range.len(), [0; 3]);
-        k.damp
-            .resize(if model.damped() { range.len() } else { 0 }, 0);
-        let mut first = true;
-        for sc in work.scratch {
-            let (word, bit) = mask_bit(b);
-            if sc.touched[word].load(Ordering::Relaxed) & bit == 0 {
-                continue;
-            }
-            sc.sums
-                .take_forces(range.clone(), &mut k.new_v, first)
-                .map_err(fail)?;
-            sc.sums
-                .take_damp(range.clone(), &mut k.damp, first)
-                .map_err(fail)?;
-            first = false;
-        }
-        if first {
-            k.new_v.fill([0; 3]);
-            k.damp.fill(0);
-        }
+        gather(model, work, b, k).map_err(fail)?;
         kick_velocities(
             model,
             classes,
@@ -120,12 +181,32 @@ pub(super) fn drift_phase(
     work: &Work<'_>,
     t: usize,
 ) -> Result<(), StepError> {
+    drift_blocks(sh, work, t, |new_v, v, x, reference| {
+        drift_particles(model, new_v, v, x, reference)
+    })
+}
+
+/// The velocities and positions of a drift block, in the shared arrays.
+pub(super) type Chunk<'a, T> = crate::engine::threaded::shared_vectors::SharedChunk<'a, T>;
+
+/// For each drift block worker `t` takes, `drift(new velocities, velocities, positions,
+/// reference positions)`, which moves the block and says whether a particle moved far.
+pub(super) fn drift_blocks(
+    sh: &Shared<'_, '_>,
+    work: &Work<'_>,
+    t: usize,
+    drift: impl Fn(
+        &[[i64; 3]],
+        &mut Chunk<'_, polypack_core::Speed>,
+        &mut Chunk<'_, polypack_core::Length>,
+        &[[polypack_core::Length; 3]],
+    ) -> bool,
+) -> Result<(), StepError> {
     let mut moved = false;
     for b in work.drift.taken_by(t) {
         let range = work.kick_blocks[b].clone();
         let k = work.kicked(b)?;
-        moved |= drift_particles(
-            model,
+        moved |= drift(
             &k.new_v,
             &mut sh.velocities.chunk(range.clone()),
             &mut sh.positions.chunk(range.clone()),
@@ -147,7 +228,7 @@ pub(super) fn apply_moves(sh: &mut Shared<'_, '_>, scratch: &[Scratch]) {
 
 /// Worker 0's part between the kick and the drift phase: kicks and moves the wall. Everything
 /// fallible comes before the drift phase, so an error leaves the state of the last step.
-pub(super) fn finish_step(
+fn finish_step(
     model: &Model,
     sh: &mut Shared<'_, '_>,
     scratch: &[Scratch],
@@ -178,7 +259,7 @@ pub(super) fn finish_step(
 /// The steady part of worker `t`'s step, after worker 0 has prepared it: the force and kick
 /// phases, then (once worker 0 has checked the step and set `commit`) the drift phase.
 /// Every worker passes the same four barriers whatever fails, so none is left waiting.
-pub(super) fn worker_step<C: ClassMap>(
+fn worker_step<C: ClassMap>(
     model: &Model,
     classes: &C,
     crew: &Crew<'_, '_, '_>,

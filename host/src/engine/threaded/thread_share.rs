@@ -1,4 +1,5 @@
-//! The threads of a sweep's `--threads`, shared by the packings that run at once. Packings
+//! The threads of a sweep's `--threads`, shared by the packings that run at once (in their
+//! dynamic steps and their FIRE iterations alike). Packings
 //! first run side by side on one thread each (independent packings scale perfectly); once no
 //! packing is left to start, a runner that finishes leaves, and the packings still running
 //! take the threads it freed at their next `run` call. So the last packing of a sweep, often
