@@ -23,6 +23,7 @@ const BEFORE_THE_KEY: &[(&str, &str, Value, bool)] = &[
     ("relax", "relax", Value::Name("damped"), false),
     ("", "contact_law", Value::Count(1), true),
     ("relax", "fire_wall", Value::Name("shared"), true),
+    ("relax", "approach_phi", Value::Real(0.0), true),
 ];
 
 /// Whether `key` at `value` is left out of the job hash: the value of records written before

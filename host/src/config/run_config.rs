@@ -232,6 +232,7 @@ mod tests {
         ];
         let relax: Vec<Change> = vec![
             ("approach_speed", |c| c.relax.approach_speed = 10.0),
+            ("approach_phi", |c| c.relax.approach_phi = 0.5),
             ("trigger_wall", |c| c.relax.trigger_wall /= 2.0),
             ("trigger_phi", |c| c.relax.trigger_phi /= 2.0),
             ("trigger_ke", |c| c.relax.trigger_ke /= 2.0),

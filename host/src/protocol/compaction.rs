@@ -143,11 +143,10 @@ pub fn compact(
         // Restored in the middle of settling: the drag is not part of the checkpoint.
         settle_drag(p, stop)?;
     }
-    // The approach's speed cap holds until the wall first carries half the load.
-    let approach = trigger.map_or(0.0, |t| t.approach_speed) > 0.0;
+    let approach = trigger.filter(|t| t.approach_speed > 0.0);
     let cruise_cap = p.spec.wall_speed_cap;
-    if approach && watch.since == 0 {
-        let cap = p.reduced_speed(trigger.map_or(0.0, |t| t.approach_speed));
+    let approach_cap = approach.map(|t| p.reduced_speed(t.approach_speed));
+    if let Some(cap) = approach_cap.filter(|_| approaching(approach, watch, p.phi())) {
         p.set_wall_speed_cap(cap).map_err(|e| scene(p, e))?;
     }
     loop {
@@ -223,8 +222,15 @@ pub fn compact(
         }
         if watch.since == 0 && wall_balance >= APPROACH_END {
             watch.since = p.sim.steps;
-            if approach {
-                p.set_wall_speed_cap(cruise_cap).map_err(|e| scene(p, e))?;
+        }
+        if let Some(fast) = approach_cap {
+            let cap = if approaching(approach, watch, phi) {
+                fast
+            } else {
+                cruise_cap
+            };
+            if cap != p.spec.wall_speed_cap {
+                p.set_wall_speed_cap(cap).map_err(|e| scene(p, e))?;
             }
         }
         if watch.finished(stop, method) {
@@ -235,6 +241,19 @@ pub fn compact(
         }
         hooks.at_check(p, watch, checks)?;
     }
+}
+
+/// Whether the approach's speed cap holds for the next check interval: while Φ is below
+/// `approach_phi`, or, at 0, until the wall first carries half the load. Decided from the
+/// state at a check only, so a resumed run decides as the uninterrupted one did.
+fn approaching(approach: Option<&RelaxSettings>, watch: &Watch, phi: f64) -> bool {
+    approach.is_some_and(|t| {
+        if t.approach_phi > 0.0 {
+            phi < t.approach_phi
+        } else {
+            watch.since == 0
+        }
+    })
 }
 
 /// The approach through the gas ends at the first check at which the top wall carries this
@@ -399,5 +418,30 @@ mod tests {
         assert_eq!(distribution_shift(&[0; 3], &[12; 3]), 1.0);
         // No previous check yet.
         assert_eq!(distribution_shift(&[], &now), 1.0);
+    }
+
+    #[test]
+    fn the_approach_lasts_until_half_the_load_or_while_phi_is_below_its_end() {
+        let by_load = RelaxSettings {
+            approach_speed: 10.0,
+            ..RelaxSettings::default()
+        };
+        let by_phi = RelaxSettings {
+            approach_phi: 0.5,
+            ..by_load
+        };
+        let before = Watch::default();
+        let after = Watch {
+            since: 5000,
+            ..Watch::default()
+        };
+        // Until the wall first carries half the load, whatever Φ.
+        assert!(approaching(Some(&by_load), &before, 0.6));
+        assert!(!approaching(Some(&by_load), &after, 0.3));
+        // While Φ < approach_phi, whatever the wall carried.
+        assert!(approaching(Some(&by_phi), &after, 0.49));
+        assert!(!approaching(Some(&by_phi), &before, 0.5));
+        // No approach speed: no approach.
+        assert!(!approaching(None, &before, 0.3));
     }
 }

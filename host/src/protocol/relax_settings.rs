@@ -111,9 +111,11 @@ pub fn wall_power_from_name(name: &str) -> Option<WallPower> {
 pub struct RelaxSettings {
     /// How the packing ends.
     pub method: Method,
-    /// FIRE: the top wall's speed cap (m/s) until it first carries half the load (the
-    /// approach through the gas; 0 = the wall speed cap throughout).
+    /// FIRE: the top wall's speed cap (m/s) during the approach through the gas (0 = the
+    /// wall speed cap throughout) ...
     pub approach_speed: f64,
+    /// ... which lasts while Φ is below this (0: until the wall first carries half the load).
+    pub approach_phi: f64,
     /// FIRE: the compaction ends when the particles' force on the top wall is within this
     /// fraction of the load ...
     pub trigger_wall: f64,
@@ -137,6 +139,7 @@ impl Default for RelaxSettings {
         RelaxSettings {
             method: Method::Fire,
             approach_speed: 0.0,
+            approach_phi: 0.0,
             trigger_wall: 0.1,
             trigger_phi: 1e-4,
             trigger_ke: 1e-4,
@@ -162,6 +165,13 @@ impl RelaxSettings {
                 "--approach-speed",
                 self.approach_speed,
                 "in [0, 100] m/s (0 = the wall speed cap)",
+            );
+        }
+        if !(self.approach_phi.is_finite() && (0.0..0.74).contains(&self.approach_phi)) {
+            return bad(
+                "--approach-phi",
+                self.approach_phi,
+                "in [0, 0.74) (0 = until the wall first carries half the load)",
             );
         }
         if !(self.trigger_wall.is_finite() && self.trigger_wall > 0.0 && self.trigger_wall < 1.0) {
