@@ -75,6 +75,7 @@ const CASES: &[(&[&str], &str)] = &[
     (&["run", "--trigger-phi", "-0.0001"], "--trigger-phi = -0.0001 is not allowed"),
     (&["run", "--trigger-ke", "0"], "--trigger-ke = 0 is not allowed: must be a finite number > 0"),
     (&["run", "--approach-speed", "1000"], "--approach-speed = 1000 is not allowed: must be in [0, 100] m/s"),
+    (&["run", "--approach-phi", "0.8"], "--approach-phi = 0.8 is not allowed: must be in [0, 0.74)"),
     (&["run", "--frobnicate"], "unexpected argument '--frobnicate'"),
     (&["run", "--config", "/nonexistent/polypack.toml"], "/nonexistent/polypack.toml: cannot read"),
     (&["run", "--init", "/nonexistent/in.data"], "--init /nonexistent/in.data: cannot read"),

@@ -424,6 +424,7 @@ mod tests {
     fn the_approach_lasts_until_half_the_load_or_while_phi_is_below_its_end() {
         let by_load = RelaxSettings {
             approach_speed: 10.0,
+            approach_phi: 0.0,
             ..RelaxSettings::default()
         };
         let by_phi = RelaxSettings {
