@@ -258,15 +258,11 @@ impl Iteration for FireIteration<'_> {
             crew,
             0,
             || {
+                // `decide` sets the move last, once nothing can fail.
                 if let Ok(mut m) = self.moves.write() {
                     *m = None;
                 }
                 decided = self.decide(model, crew);
-                if decided.is_err() {
-                    if let Ok(mut m) = self.moves.write() {
-                        *m = None;
-                    }
-                }
             },
             || {
                 committed = match self.moves() {
