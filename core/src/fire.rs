@@ -250,11 +250,10 @@ fn body_sums(f: [i64; 3], v: [i64; 3], limit2: u128, body: Body) -> Result<FireS
         power = power
             .checked_add(f[k] as i128 * v[k] as i128)
             .ok_or(of("FIRE power"))?;
-        let fa = f[k].unsigned_abs() as u128;
-        let va = v[k].unsigned_abs() as u128;
-        // Each square is below 2^126: three of them fit.
-        force2 += fa * fa;
-        speed2 += va * va;
+        // A square of an i64 is at most 2^126 (a signed product is its exact value, with no
+        // absolute value to take first): three of them fit.
+        force2 += (f[k] as i128 * f[k] as i128) as u128;
+        speed2 += (v[k] as i128 * v[k] as i128) as u128;
     }
     Ok(FireSums {
         power,
@@ -405,9 +404,15 @@ fn dt_of(model: &Model, scale: u64) -> i64 {
     ((model.dt as i128 * scale as i128) >> SCALE_FRAC) as i64
 }
 
+/// `dt / m` at the `dt` of `scale` from `dt0 / m` (`kick`).
+#[inline(always)]
+fn scaled_kick(kick: i64, scale: u64) -> i64 {
+    ((kick as i128 * scale as i128) >> SCALE_FRAC) as i64
+}
+
 /// Step 3 for one body: the new velocity from `v`, its force `f` and its `dt0/m`.
 fn new_velocity(
-    model: &Model,
+    speed_limit: i64,
     mv: &FireMove,
     f: [i64; 3],
     v: [i64; 3],
@@ -415,7 +420,7 @@ fn new_velocity(
     body: Body,
 ) -> Result<[i64; 3], Error> {
     let of = |quantity| Error::Overflow { quantity, body };
-    let k = ((kick as i128 * mv.scale as i128) >> SCALE_FRAC) as i64;
+    let k = scaled_kick(kick, mv.scale);
     // Below 2^63 the steering factor times a force is one widening multiply that cannot
     // overflow; above, the checked product (a state far beyond any packing's).
     let steer = i64::try_from(mv.steer).ok();
@@ -433,11 +438,11 @@ fn new_velocity(
             };
             x = shr_round(x * mv.keep as i128, SCALE_FRAC) + shr_round(s, 64);
         }
-        if x.unsigned_abs() > model.speed_limit as u128 {
+        if x.unsigned_abs() > speed_limit as u128 {
             return Err(Error::BlowUp {
                 body,
                 speed_bits: i64::try_from(x).unwrap_or(i64::MAX),
-                limit_bits: model.speed_limit,
+                limit_bits: speed_limit,
             });
         }
         out[a] = x as i64;
@@ -456,19 +461,122 @@ pub fn kick_particles<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
     forces: &mut [[i64; 3]],
     velocities: &V,
 ) -> Result<(), Error> {
+    let limit = model.speed_limit.unsigned_abs();
+    // The two moves `decide` makes, each with a lean update for a particle whose every
+    // intermediate fits an i64; any other particle (or move) takes `new_velocity`, which
+    // gives the same bits or the error.
+    // `α |v|/|F|` as `steer_hi · 2^64 + steer_lo`, the high word below 2^62.
+    let steer_hi = i64::try_from(mv.steer >> 64).ok().filter(|h| *h < 1 << 62);
+    match (mv.back, mv.keep, steer_hi) {
+        (0, keep @ 1.., Some(hi)) => {
+            let keep = keep as i64; // 1 − α < 1 in Q.32
+            let lo = mv.steer as u64;
+            kick_each(
+                model,
+                fm,
+                mv,
+                classes,
+                first,
+                forces,
+                velocities,
+                |f, v, k| mixed_velocity(f, v, k, keep, (hi, lo), limit),
+            )
+        }
+        (1.., 0, _) => kick_each(
+            model,
+            fm,
+            mv,
+            classes,
+            first,
+            forces,
+            velocities,
+            |f, _, k| stopped_velocity(f, k, limit),
+        ),
+        _ => kick_each(
+            model,
+            fm,
+            mv,
+            classes,
+            first,
+            forces,
+            velocities,
+            |_, _, _| None,
+        ),
+    }
+}
+
+/// Replaces each force by `lean(f, v, dt/m)`, or, where that is `None`, by `new_velocity`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn kick_each<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
+    model: &Model,
+    fm: &FireModel,
+    mv: &FireMove,
+    classes: &C,
+    first: usize,
+    forces: &mut [[i64; 3]],
+    velocities: &V,
+    lean: impl Fn([i64; 3], [i64; 3], i64) -> Option<[i64; 3]>,
+) -> Result<(), Error> {
+    // `dt / m` per class at this move's `dt`, as `new_velocity` forms it per body.
+    let mut kicks = [0i64; MAX_CLASSES];
+    for (k, &kick) in kicks.iter_mut().zip(&fm.kick) {
+        *k = scaled_kick(kick, mv.scale);
+    }
     for (k, f) in forces.iter_mut().enumerate().take(velocities.count()) {
         let i = first + k;
+        let c = classes.class_of(i);
         let v = velocities.at(k).map(|s| s.to_bits());
-        *f = new_velocity(
-            model,
-            mv,
-            *f,
-            v,
-            fm.kick[classes.class_of(i)],
-            Body::Particle(i),
-        )?;
+        *f = match lean(*f, v, kicks[c]) {
+            Some(nv) => nv,
+            None => new_velocity(model.speed_limit, mv, *f, v, fm.kick[c], Body::Particle(i))?,
+        };
     }
     Ok(())
+}
+
+/// `new_velocity` of a mixing move (`v` kept, `keep = 1 − α`, and `α |v|/|F|` as its high
+/// and low words `steer`, the high word below 2^62) when `|v + dt F/m| < 2^62` and the result
+/// is within the speed limit; `None` otherwise. Then `|F · steer| < 2^127`, so
+/// `new_velocity`'s checked product does not fail either and the two agree. Branch-free: a
+/// value out of range only sets the flag.
+#[inline(always)]
+fn mixed_velocity(
+    f: [i64; 3],
+    v: [i64; 3],
+    k: i64,
+    keep: i64,
+    steer: (i64, u64),
+    limit: u64,
+) -> Option<[i64; 3]> {
+    let mut out = [0i64; 3];
+    let mut out_of_range = false;
+    for a in 0..3 {
+        let fa = f[a] as i128;
+        let x = v[a] as i128 + shr_round(fa * k as i128, KICK_SHIFT);
+        out_of_range |= (x + (1 << 62)) as u128 >= 1 << 63;
+        // F · steer rounded by 2^64: the high word's product is whole, the low word's rounds.
+        let y = shr_round((x as i64) as i128 * keep as i128, SCALE_FRAC)
+            + fa * steer.0 as i128
+            + shr_round(fa * steer.1 as i128, 64);
+        out_of_range |= (y + limit as i128) as u128 > 2 * limit as u128;
+        out[a] = y as i64;
+    }
+    (!out_of_range).then_some(out)
+}
+
+/// `new_velocity` of a stopping move (`v` zeroed, no mixing) within the speed limit; `None`
+/// otherwise.
+#[inline(always)]
+fn stopped_velocity(f: [i64; 3], k: i64, limit: u64) -> Option<[i64; 3]> {
+    let mut out = [0i64; 3];
+    let mut fits = true;
+    for a in 0..3 {
+        let x = shr_round(f[a] as i128 * k as i128, KICK_SHIFT);
+        fits &= x.unsigned_abs() <= limit as u128;
+        out[a] = x as i64;
+    }
+    fits.then_some(out)
 }
 
 /// The top wall's new velocity (step 3) under its net force `wall_force` (raw).
@@ -480,7 +588,7 @@ pub fn kick_wall(
     wall_force: i64,
 ) -> Result<Speed, Error> {
     let v = new_velocity(
-        model,
+        model.speed_limit,
         mv,
         [0, 0, wall_force],
         [0, 0, wall.vz.to_bits()],
@@ -508,6 +616,28 @@ where
 {
     let dt = dt_of(model, mv.scale);
     let back = dt_of(model, mv.back);
+    if back > 0 {
+        drift_each::<V, P, true>(model, dt, back, new_v, velocities, positions, reference)
+    } else {
+        drift_each::<V, P, false>(model, dt, 0, new_v, velocities, positions, reference)
+    }
+}
+
+/// The loop of [`drift_particles`], with and without the half step back.
+#[inline(always)]
+fn drift_each<V, P, const BACK: bool>(
+    model: &Model,
+    dt: i64,
+    back: i64,
+    new_v: &[[i64; 3]],
+    velocities: &mut V,
+    positions: &mut P,
+    reference: &[[crate::units::Length; 3]],
+) -> bool
+where
+    V: crate::vectors::VectorsMut<Speed> + ?Sized,
+    P: crate::vectors::VectorsMut<crate::units::Length> + ?Sized,
+{
     let n = new_v
         .len()
         .min(velocities.count())
@@ -515,11 +645,15 @@ where
         .min(reference.len());
     let mut moved = false;
     for (k, (nv, r)) in new_v[..n].iter().zip(&reference[..n]).enumerate() {
-        let old = velocities.at(k);
+        let old = if BACK {
+            velocities.at(k)
+        } else {
+            [Speed::ZERO; 3]
+        };
         let mut x = positions.at(k);
         for a in 0..3 {
             let mut xa = x[a].to_bits();
-            if back > 0 {
+            if BACK {
                 xa -= shr_round(old[a].to_bits() as i128 * back as i128, DRIFT_SHIFT + 1) as i64;
             }
             xa += shr_round(nv[a] as i128 * dt as i128, DRIFT_SHIFT) as i64;
@@ -626,6 +760,90 @@ pub(crate) fn fire_step<C: ClassMap>(
 #[allow(clippy::float_arithmetic)]
 mod tests {
     use super::*;
+
+    /// The lean updates give `new_velocity`'s bits wherever they give a value, and decline
+    /// (rather than differ) at the edges of their ranges: forces, speeds and steering factors
+    /// over many decades, both signs and the extremes of an i64.
+    #[test]
+    fn the_lean_kicks_agree_with_the_general_update() {
+        let limit = 1i64 << 58;
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        // A value of about 2^bits with a random sign, or an extreme.
+        let value = |bits: u32, r: u64| -> i64 {
+            match r % 16 {
+                0 => i64::MAX,
+                1 => i64::MIN,
+                2 => 0,
+                _ => {
+                    let m = (r >> 8) >> (64 - bits.clamp(1, 63));
+                    if r & 16 == 0 {
+                        m as i64
+                    } else {
+                        -(m as i64)
+                    }
+                }
+            }
+        };
+        let (mut agreed, mut declined) = (0u32, 0u32);
+        for _ in 0..20_000 {
+            let (r1, r2, r3) = (next(), next(), next());
+            let f = [
+                value(r1 as u32 % 64, next()),
+                value(r2 as u32 % 64, next()),
+                value(r3 as u32 % 64, next()),
+            ];
+            let v = [
+                value(next() as u32 % 62, next()),
+                value(next() as u32 % 62, next()),
+                0,
+            ];
+            let kick = (next() >> (next() % 64)) as i64;
+            let scale = (next() % (40 << 32)).max(SCALE_MIN);
+            let k = scaled_kick(kick, scale);
+            let steer = (next() as u128) << (next() % 64) >> (next() % 64);
+            let keep = (1u64 << 32) - u64::from(next() as u32 >> 2);
+            let mixing = FireMove {
+                scale,
+                back: 0,
+                keep,
+                steer,
+            };
+            let stopping = FireMove {
+                scale,
+                back: scale,
+                keep: 0,
+                steer: 0,
+            };
+            let body = Body::Particle(0);
+            let hi = i64::try_from(steer >> 64).expect("below 2^64 words");
+            if hi < 1 << 62 {
+                let general = new_velocity(limit, &mixing, f, v, kick, body);
+                match mixed_velocity(f, v, k, keep as i64, (hi, steer as u64), limit as u64) {
+                    Some(lean) => {
+                        assert_eq!(general, Ok(lean), "f {f:?} v {v:?} k {k} steer {steer}");
+                        agreed += 1;
+                    }
+                    None => declined += 1,
+                }
+            }
+            let general = new_velocity(limit, &stopping, f, v, kick, body);
+            match stopped_velocity(f, k, limit as u64) {
+                Some(lean) => assert_eq!(general, Ok(lean)),
+                None => assert!(general.is_err(), "declined {f:?} k {k}: {general:?}"),
+            }
+        }
+        // Both outcomes occur often, so both sides of each range test were exercised.
+        assert!(
+            agreed > 1000 && declined > 1000,
+            "{agreed} agreed, {declined} declined"
+        );
+    }
 
     #[test]
     fn ratio_sqrt_matches_the_float_square_root() {

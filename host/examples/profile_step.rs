@@ -1,7 +1,9 @@
 //! Steps a committed dense packing for profiling (perf, callgrind):
 //! `cargo run --release -p polypack-host --example profile_step -- results/quick/alpha-1 3 20 1`
-//! (packing directory, tiling factor per side, steps, threads). Prints the particle-steps per
-//! second and the final state hash, so an optimisation can be checked for bit-identity.
+//! (packing directory, tiling factor per side, steps, threads, and optionally `fire`: FIRE
+//! iterations of the relaxation's model at its default settings instead of dynamic steps).
+//! Prints the particle-steps per second and the final state hash, so an optimisation can be
+//! checked for bit-identity.
 
 use polypack_host::setup::packing::tile;
 use polypack_host::sweep::load_packing;
@@ -9,17 +11,32 @@ use std::time::Instant;
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [dir, k, steps, threads] = args.as_slice() else {
-        return Err("usage: profile_step DIR TILE STEPS THREADS".into());
+    let (dir, k, steps, threads, fire) = match args.as_slice() {
+        [d, k, s, t] => (d, k, s, t, false),
+        [d, k, s, t, f] if f == "fire" => (d, k, s, t, true),
+        _ => return Err("usage: profile_step DIR TILE STEPS THREADS [fire]".into()),
     };
     let parse = |s: &str| s.parse::<usize>().map_err(|e| format!("{s}: {e}"));
     let (k, steps, threads) = (parse(k)?, parse(steps)? as u64, parse(threads)?);
     let (_, p) = load_packing(std::path::Path::new(dir)).map_err(|e| e.to_string())?;
     let mut t = tile(&p, k).map_err(|e| e.to_string())?;
     t.sim.set_threads(threads);
-    t.sim.run(1).map_err(|e| e.to_string())?;
-    let start = Instant::now();
-    t.sim.run(steps).map_err(|e| e.to_string())?;
+    let start = if fire {
+        let fm = t
+            .start_relaxation(1e-4, 10.0, &[], polypack_core::WallPower::Own)
+            .map_err(|e| e.to_string())?;
+        let mut state = polypack_core::Fire::default();
+        let mut relax = |n| t.sim.relax(&fm, &mut state, n, false).map(|_| ());
+        relax(1).map_err(|e| e.to_string())?;
+        let start = Instant::now();
+        relax(steps).map_err(|e| e.to_string())?;
+        start
+    } else {
+        t.sim.run(1).map_err(|e| e.to_string())?;
+        let start = Instant::now();
+        t.sim.run(steps).map_err(|e| e.to_string())?;
+        start
+    };
     let rate = (t.sim.len() as u64 * steps) as f64 / start.elapsed().as_secs_f64();
     let census = t.sim.census().map_err(|e| e.to_string())?;
     let n = t.sim.len() as f64;
