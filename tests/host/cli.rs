@@ -987,3 +987,55 @@ fn run_from_an_imported_state_records_it() {
     );
     let _ = fs::remove_dir_all(&out);
 }
+
+/// `host ARGS` in a child copy of this test binary, as the binary runs it: its exit code and
+/// stderr (where progress and notes go).
+fn host_stderr(args: &[&str]) -> (Option<i32>, String) {
+    let out = std::process::Command::new(std::env::current_exe().expect("the test binary"))
+        .args(["--exact", "host::cli::child_host_process", "--nocapture"])
+        .env(CHILD_ARGS, args.join("\t"))
+        .stdout(std::process::Stdio::null())
+        .output()
+        .expect("run the child");
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Beyond the particle number the FIRE end has been measured to finish at, a run says so on
+/// stderr before it starts, and points to the damped end; at that number, or with the damped
+/// end, it does not.
+#[test]
+fn a_fire_job_beyond_its_measured_size_says_so() {
+    let note = "note: --relax fire is measured to finish up to 3000 particles";
+    for (particles, relax, noted) in [
+        ("3001", "fire", true),
+        ("3000", "fire", false),
+        ("3001", "damped", false),
+    ] {
+        let out = tmp(&format!("size-note-{particles}-{relax}"));
+        let (_, stderr) = host_stderr(&[
+            "run",
+            "--alpha",
+            "1",
+            "--particles",
+            particles,
+            "--relax",
+            relax,
+            "--max-steps",
+            "1000",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(
+            stderr.contains(note),
+            noted,
+            "{particles} {relax}: {stderr}"
+        );
+        if noted {
+            assert!(stderr.contains("--relax damped is the paper's protocol at --particles 3001"));
+        }
+        let _ = fs::remove_dir_all(&out);
+    }
+}

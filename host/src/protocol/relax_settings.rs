@@ -15,6 +15,20 @@ pub enum Method {
     Damped,
 }
 
+/// The largest particle number at which the FIRE end has been measured to finish (the main
+/// job's 3000 spheres); at 25,000 it has not been seen to converge (`docs/performance.md`).
+pub const FIRE_MEASURED_PARTICLES: usize = 3000;
+
+/// The note for FIRE-ended jobs of up to `particles` particles, when that is beyond
+/// [`FIRE_MEASURED_PARTICLES`].
+pub fn fire_size_note(particles: usize) -> Option<String> {
+    (particles > FIRE_MEASURED_PARTICLES).then(|| {
+        format!(
+            "note: --relax fire is measured to finish up to {FIRE_MEASURED_PARTICLES} particles; at 25000 it had not converged after 620k iterations (docs/performance.md); --relax damped is the paper's protocol at --particles {particles}"
+        )
+    })
+}
+
 impl Method {
     /// The names the `relax` key takes.
     pub const NAMES: &'static [&'static str] = &["fire", "damped"];

@@ -19,6 +19,7 @@ use crate::io::atomic;
 use crate::io::checkpoint::encode;
 use crate::io::out_lock::OutLock;
 use crate::protocol::progress::Reporter;
+use crate::protocol::relax_settings::{fire_size_note, Method};
 use crate::protocol::{pack, Hooks, RunError, Watch};
 use crate::setup::limits::{check_memory, validate_threads};
 use crate::setup::packing::check_particles;
@@ -184,6 +185,14 @@ impl Sweep {
         )
         .map_err(|e| Error::Run(format!("{}: {e}", self.out.display())))?;
         let reporter = Reporter::new(self.progress);
+        let fire_jobs = self.jobs.iter().filter(|j| j.relax.method == Method::Fire);
+        if let Some(note) = fire_jobs
+            .map(|j| j.particles)
+            .max()
+            .and_then(fire_size_note)
+        {
+            reporter.note(&note);
+        }
         let next = std::sync::atomic::AtomicUsize::new(0);
         let results: Vec<Slot> = self
             .jobs
