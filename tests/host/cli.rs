@@ -1003,12 +1003,12 @@ fn host_stderr(args: &[&str]) -> (Option<i32>, String) {
     )
 }
 
-/// Beyond the particle number the FIRE end has been measured to finish at, a run says so on
+/// Beyond the particle number the FIRE end is validated at, a run says so on
 /// stderr before it starts, and points to the damped end; at that number, or with the damped
 /// end, it does not.
 #[test]
 fn a_fire_job_beyond_its_measured_size_says_so() {
-    let note = "note: --relax fire is measured to finish up to 3000 particles";
+    let note = "note: --relax fire is validated up to 3000 particles";
     for (particles, relax, noted) in [
         ("3001", "fire", true),
         ("3000", "fire", false),
