@@ -31,13 +31,10 @@
 
 use crate::classes::ClassMap;
 use crate::error::{Body, Error};
-use crate::image::listed_separation;
 use crate::model::{Model, MAX_CLASSES};
-use crate::pair::norm2;
 use crate::state::{State, TopWall};
-use crate::units::{
-    shr_round, Force, Ratio, Speed, FORCE_FRAC, KICK_FRAC, LENGTH_FRAC, SPEED_FRAC,
-};
+use crate::step::{move_particles, DRIFT_SHIFT};
+use crate::units::{shr_round, Force, Ratio, Speed, FORCE_FRAC, KICK_FRAC, SPEED_FRAC};
 
 /// Iterations with `P > 0` before `dt` may grow, and at the start before it may shrink.
 pub const N_DELAY: u32 = 20;
@@ -49,8 +46,6 @@ const SCALE_FRAC: u32 = 32;
 const SCALE_MIN: u64 = (1 << SCALE_FRAC) / 50;
 /// Shift of `F · dt/m` (Q24.40 · Q.60) down to a speed.
 const KICK_SHIFT: u32 = FORCE_FRAC + KICK_FRAC - SPEED_FRAC;
-/// Shift of `v · dt` (Speed · Ratio) down to a length.
-const DRIFT_SHIFT: u32 = SPEED_FRAC + crate::units::RATIO_FRAC - LENGTH_FRAC;
 
 /// How the top wall takes part in the power test of step 2.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -617,53 +612,10 @@ where
     let dt = dt_of(model, mv.scale);
     let back = dt_of(model, mv.back);
     if back > 0 {
-        drift_each::<V, P, true>(model, dt, back, new_v, velocities, positions, reference)
+        move_particles::<V, P, true>(model, dt, back, new_v, velocities, positions, reference)
     } else {
-        drift_each::<V, P, false>(model, dt, 0, new_v, velocities, positions, reference)
+        move_particles::<V, P, false>(model, dt, 0, new_v, velocities, positions, reference)
     }
-}
-
-/// The loop of [`drift_particles`], with and without the half step back.
-#[inline(always)]
-fn drift_each<V, P, const BACK: bool>(
-    model: &Model,
-    dt: i64,
-    back: i64,
-    new_v: &[[i64; 3]],
-    velocities: &mut V,
-    positions: &mut P,
-    reference: &[[crate::units::Length; 3]],
-) -> bool
-where
-    V: crate::vectors::VectorsMut<Speed> + ?Sized,
-    P: crate::vectors::VectorsMut<crate::units::Length> + ?Sized,
-{
-    let n = new_v
-        .len()
-        .min(velocities.count())
-        .min(positions.count())
-        .min(reference.len());
-    let mut moved = false;
-    for (k, (nv, r)) in new_v[..n].iter().zip(&reference[..n]).enumerate() {
-        let old = if BACK {
-            velocities.at(k)
-        } else {
-            [Speed::ZERO; 3]
-        };
-        let mut x = positions.at(k);
-        for a in 0..3 {
-            let mut xa = x[a].to_bits();
-            if BACK {
-                xa -= shr_round(old[a].to_bits() as i128 * back as i128, DRIFT_SHIFT + 1) as i64;
-            }
-            xa += shr_round(nv[a] as i128 * dt as i128, DRIFT_SHIFT) as i64;
-            x[a] = crate::units::Length::from_bits(xa);
-        }
-        velocities.set(k, nv.map(Speed::from_bits));
-        positions.set(k, x);
-        moved |= norm2(&listed_separation(r, &x, [0, 0])) > model.half_skin2;
-    }
-    moved
 }
 
 /// Commits the wall's new velocity `vz` (from [`kick_wall`]) and moves it, half step back

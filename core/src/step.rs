@@ -64,7 +64,7 @@ const ELASTIC_SHIFT: u32 = FORCE_FRAC - LENGTH_FRAC;
 /// Shift of `c · v` (Ratio · Speed) down to a force.
 const DASHPOT_SHIFT: u32 = RATIO_FRAC + SPEED_FRAC - FORCE_FRAC;
 /// Shift of `v · dt` (Speed · Ratio) down to a length.
-const DRIFT_SHIFT: u32 = SPEED_FRAC + RATIO_FRAC - LENGTH_FRAC;
+pub(crate) const DRIFT_SHIFT: u32 = SPEED_FRAC + RATIO_FRAC - LENGTH_FRAC;
 /// Shift of `F · dt/m` (Q24.40 · Q.60) down to a speed.
 const KICK_SHIFT: u32 = FORCE_FRAC + KICK_FRAC - SPEED_FRAC;
 
@@ -519,7 +519,9 @@ fn kick_range<C: ClassMap, V: Vectors<Speed> + ?Sized, const DAMPED: bool>(
                 .ok_or(overflow("velocity change", i))?;
         }
         let b = if DAMPED { damp[k] } else { 0 } + model.drag_dt;
-        if DAMPED || drag {
+        // A particle with no contact and no drag (most of a gas, a packing's floaters) has
+        // b = 0, where the division is exactly the identity: skip its 128-bit division.
+        if (DAMPED || drag) && b != 0 {
             dv = damp_divide(dv, b);
         }
         let mut nv = [0i64; 3];
@@ -591,7 +593,27 @@ where
     V: VectorsMut<Speed> + ?Sized,
     P: VectorsMut<crate::units::Length> + ?Sized,
 {
-    let dt = model.dt;
+    move_particles::<V, P, false>(model, model.dt, 0, new_v, velocities, positions, reference)
+}
+
+/// The drift loop of a dynamic step and of a FIRE iteration: commits `new_v` and moves each
+/// particle by `new_v dt`, after stepping it back by `old_v back / 2` first when `BACK` (FIRE's
+/// half step back on an uphill move). `dt` and `back` are raw Ratio time steps. Returns
+/// whether any particle moved more than half the skin from its `reference` position.
+#[inline(always)]
+pub(crate) fn move_particles<V, P, const BACK: bool>(
+    model: &Model,
+    dt: i64,
+    back: i64,
+    new_v: &[[i64; 3]],
+    velocities: &mut V,
+    positions: &mut P,
+    reference: &[[crate::units::Length; 3]],
+) -> bool
+where
+    V: VectorsMut<Speed> + ?Sized,
+    P: VectorsMut<crate::units::Length> + ?Sized,
+{
     let n = new_v
         .len()
         .min(velocities.count())
@@ -599,9 +621,18 @@ where
         .min(reference.len());
     let mut moved = false;
     for (k, (nv, r)) in new_v[..n].iter().zip(&reference[..n]).enumerate() {
+        let old = if BACK {
+            velocities.at(k)
+        } else {
+            [Speed::ZERO; 3]
+        };
         let mut x = positions.at(k);
         for a in 0..3 {
-            let xa = x[a].to_bits() + mul_round(nv[a], dt, DRIFT_SHIFT) as i64;
+            let mut xa = x[a].to_bits();
+            if BACK {
+                xa -= mul_round(old[a].to_bits(), back, DRIFT_SHIFT + 1) as i64;
+            }
+            xa += mul_round(nv[a], dt, DRIFT_SHIFT) as i64;
             x[a] = crate::units::Length::from_bits(xa);
         }
         velocities.set(k, nv.map(Speed::from_bits));
@@ -618,4 +649,38 @@ pub fn drift_wall(model: &Model, wall: &mut crate::state::TopWall, vz: Speed) {
     wall.z = crate::units::Length::from_bits(
         wall.z.to_bits() + mul_round(vw, model.dt, DRIFT_SHIFT) as i64,
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The kick skips the division at `b = 0`, which is only the same bits if the division
+    /// by `1 + 0` is the identity for every velocity change.
+    #[test]
+    fn the_dashpot_division_by_one_is_the_identity() {
+        let edges = [i64::MIN, i64::MIN + 1, -1, 0, 1, i64::MAX - 1, i64::MAX];
+        for &e in &edges {
+            assert_eq!(
+                damp_divide([e, -e.max(i64::MIN + 1), e / 3], 0),
+                [e, -e.max(i64::MIN + 1), e / 3]
+            );
+        }
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x as i64) >> (x % 63)
+        };
+        for _ in 0..10_000 {
+            let dv = [next(), next(), next()];
+            assert_eq!(damp_divide(dv, 0), dv);
+        }
+        // And a non-zero sum does divide: the test would notice a division skipped wrongly.
+        assert_eq!(
+            damp_divide([1 << 40, -(1 << 40), 3], 1 << RATIO_FRAC),
+            [1 << 39, -(1 << 39), 2]
+        );
+    }
 }
