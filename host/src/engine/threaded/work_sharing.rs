@@ -106,7 +106,10 @@ impl Footprints {
 
 /// The blocks of one worker's segment not yet taken: `front..back`, packed in one atomic so
 /// the owner (from the front) and the others (from the back) never take the same block.
+/// Each on its own pair of cache lines: side by side, every block one worker took would
+/// invalidate the line holding the other workers' segments in their cores.
 #[derive(Debug, Default)]
+#[repr(align(128))]
 struct Segment(AtomicU64);
 
 impl Segment {
