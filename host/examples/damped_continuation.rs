@@ -5,8 +5,9 @@
 //! wall's `|F − load| / (10⁻⁴ load)`). A rest point of the damped dynamics does not move;
 //! a state that is still creeping does.
 //!
-//! `damped_continuation DIR OUT ROUNDS STEPS_PER_ROUND THREADS` (round 0 is the state as
-//! loaded, in `OUT/round-0`).
+//! `damped_continuation DIR OUT ROUNDS STEPS_PER_ROUND THREADS [DRAG]` (round 0 is the state
+//! as loaded, in `OUT/round-0`; `DRAG` replaces the configuration's background drag, e.g. by
+//! the damped end's settle drag, `--settle-drag 0.2`).
 
 use polypack_core::WallPower;
 use polypack_host::analysis::outputs::finish;
@@ -56,13 +57,23 @@ fn report(p: &mut Packing, out: &Path, k: u64) -> Result<(), String> {
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [dir, out, rounds, steps, threads] = args.as_slice() else {
-        return Err("usage: damped_continuation DIR OUT ROUNDS STEPS_PER_ROUND THREADS".into());
+    let (dir, out, rounds, steps, threads, drag) = match args.as_slice() {
+        [d, o, r, s, t] => (d, o, r, s, t, None),
+        [d, o, r, s, t, g] => (d, o, r, s, t, Some(g)),
+        _ => {
+            return Err(
+                "usage: damped_continuation DIR OUT ROUNDS STEPS_PER_ROUND THREADS [DRAG]".into(),
+            )
+        }
     };
     let number = |s: &String| s.parse::<u64>().map_err(|e| format!("{s}: {e}"));
     let (rounds, steps, threads) = (number(rounds)?, number(steps)?, number(threads)?);
     let (_, mut p) = load_packing(Path::new(dir)).map_err(|e| e.to_string())?;
     p.sim.set_threads(threads as usize);
+    if let Some(g) = drag {
+        let g: f64 = g.parse().map_err(|e| format!("{g}: {e}"))?;
+        p.set_drag(g).map_err(|e| e.to_string())?;
+    }
     let out = Path::new(out);
     println!(
         "step phi phi_bulk z_mech z_mech_bulk rattlers floaters p_c3 p_c4 overlap_ratio \
