@@ -104,7 +104,9 @@ impl PairLaw {
             // The shift is at least 1, so the kernel's rounding needs no branch.
             (k, l.checked_sub(coef_bits + 2).filter(|&x| x >= 1)?)
         } else {
-            (0, 0)
+            // No dashpot (in a damped model, a pair whose capped damping rounds to zero):
+            // 0 · (v·d) is 0 at any shift of at least 1.
+            (0, 1)
         };
         let series = l >= SERIES_BITS;
         Some(PairLaw {
@@ -314,6 +316,20 @@ mod tests {
                         );
                     }
                 }
+            }
+        }
+    }
+
+    /// A pair without a dashpot has none at any speed, in a damped model too (a shift of 0
+    /// made the rounding's `1 << (s − 1)` overflow: found by the `step_no_panic` fuzz target).
+    #[test]
+    fn a_pair_without_a_dashpot_has_no_dashpot_force() {
+        for &s in &[1.0, 2.5, 40.0] {
+            let law = PairLaw::new((s * L) as i64, 0).expect("law");
+            let (_, r2) = pair(s, 1e-3);
+            let q = law.q(r2);
+            for dot in [i64::MIN, -(1 << 40), -1, 0, 1, 1 << 40, i64::MAX] {
+                assert_eq!(law.dashpot(dot, q), Some(0), "S {s} dot {dot}");
             }
         }
     }

@@ -159,3 +159,43 @@ fn an_out_of_range_state_is_refused_before_any_arithmetic() {
         "x < 0 must be refused, got {r:?}"
     );
 }
+
+/// `step_no_panic`: in a damped model, a pair whose capped dashpot rounds to zero (a damping
+/// ratio cap of 1e-9 on spheres of a hundredth of the unit mass; the host's scenes, whose
+/// lightest mass is the unit, cannot get there) had a rounding shift of 0, which overflowed
+/// in a checked build and, unchecked, gave a huge dashpot force that cancelled the contact.
+/// Such a pair must push exactly as without any dashpot.
+#[test]
+fn a_dashpot_rounded_to_zero_leaves_the_elastic_force() {
+    use polypack_core::TopWall;
+    use polypack_host::engine::simulation::Simulation;
+    let pos = [[5.0, 5.0, 2.0], [5.0, 5.1, 2.9]];
+    let run = |damping: f64| {
+        let mut spec = crate::support::Scene {
+            damping,
+            masses: vec![0.01],
+            ..crate::support::Scene::default()
+        }
+        .spec();
+        spec.damping_ratio_cap = Ratio::from_bits(4);
+        let model = spec.model().expect("a valid model");
+        let mut sim = Simulation::new(
+            model,
+            vec![],
+            pos.iter().map(|p| p.map(Length::from_num)).collect(),
+            TopWall {
+                z: Length::from_num(10.0),
+                vz: Speed::ZERO,
+            },
+        );
+        sim.run(3).expect("three steps");
+        sim.velocities.clone()
+    };
+    let damped = run(1.0);
+    assert_eq!(damped, run(0.0));
+    // The pair pushes apart along z.
+    assert!(
+        damped[0][2] < Speed::ZERO && damped[1][2] > Speed::ZERO,
+        "{damped:?}"
+    );
+}
