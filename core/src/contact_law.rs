@@ -10,44 +10,54 @@
 //! leave less than `6435/32768 · 2⁻⁴⁸ < 2⁻⁵⁰` out: a 64th of a force unit at `S = 16 d_min`.
 //! Beyond, a cold path takes the exact integer square root and one division.
 //!
+//! The series runs in Q.52 (52 fractional bits): every product in it is one of two numbers
+//! below 2⁵², truncated to its high 52 bits, which is what an AVX-512 IFMA lane computes
+//! (`vpmadd52huq`), so the force kernel evaluates eight contacts at once on such lanes with
+//! the same bits. Eight truncations put `q` at most 2⁻⁴⁹ low: an eighth of a force unit at
+//! `S = 16`.
+//!
 //! The dashpot's `c δ̇` along the normal is `c (v·d) / r²` per unit separation, and
 //! `S²/r² = (1 + q)²` exactly, so it is `(c/S²) (v·d) (1 + q)²`: per class pair one
 //! normalised `c/S²`.
 //!
-//! `u`, `q` and `G` are Q.64 (64 fractional bits): a product of two is the high word of one
-//! 64×64 multiply, truncated (seven truncations put `q` at most 2⁻⁶¹ low, a thousandth of a
-//! force unit); the force vector is rounded to nearest.
+//! `q` (from the series, shifted up) and `G` are Q.64 (64 fractional bits): the dashpot's
+//! products are the high words of 64×64 multiplies, truncated; the force vector is rounded to
+//! nearest.
 
 use crate::units::{FORCE_FRAC, LENGTH_FRAC};
 
 /// The version of this contact law's arithmetic, as packings record it: a trajectory's bits
-/// depend on it, so it is part of every job (1 was the overlap series with `1/r`).
-pub const VERSION: u64 = 2;
+/// depend on it, so it is part of every job (1 was the overlap series with `1/r`, 2 the
+/// series in Q.64).
+pub const VERSION: u64 = 3;
 
-/// Fractional bits of `u`, `q` and `G`.
+/// Fractional bits of `q` and `G`.
 pub(crate) const Q: u32 = 64;
 
-/// `C(2k, k) / 4^k` for k = 1..7 in Q.64: 1/2, 3/8, 5/16, 35/128, 63/256, 231/1024,
+/// Fractional bits of the series' `u` and partial sums: a lane's multiply width.
+pub(crate) const LIMB: u32 = 52;
+
+/// `C(2k, k) / 4^k` for k = 1..7 in Q.52: 1/2, 3/8, 5/16, 35/128, 63/256, 231/1024,
 /// 429/2048.
-const SERIES: [u64; 7] = [
-    1 << 63,
-    3 << 61,
-    5 << 60,
-    35 << 57,
-    63 << 56,
-    231 << 54,
-    429 << 53,
+pub(crate) const SERIES: [u64; 7] = [
+    1 << 51,
+    3 << 49,
+    5 << 48,
+    35 << 45,
+    63 << 44,
+    231 << 42,
+    429 << 41,
 ];
 
 /// The series holds while `S² − r² ≤ S² >> SERIES_RANGE`, i.e. `u ≤ 2⁻⁶`.
-const SERIES_RANGE: u32 = 6;
+pub(crate) const SERIES_RANGE: u32 = 6;
 
 /// Shift from `G · d` (Q.64 times raw Length) to raw Force: `k = 1` in reduced units.
 const FORCE_SHIFT: u32 = Q + LENGTH_FRAC - FORCE_FRAC;
 
-/// Smallest bit length of `S²` the series takes (`S ≥ 2⁻⁷·⁵ d_min`; smaller pairs, which no
+/// Smallest bit length of `S²` the series takes (`S ≥ 2⁻¹³·⁵ d_min`; smaller pairs, which no
 /// scene of the host has, take the cold path).
-const SERIES_BITS: u32 = 65;
+const SERIES_BITS: u32 = 53;
 
 /// One class pair's constants.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -56,10 +66,11 @@ pub(crate) struct PairLaw {
     s2: u128,
     /// Largest `S² − r²` of the series (0: none).
     series_max: u128,
-    /// `S² − r²` is shifted right by this (`L − 65`, `L` the bit length of `S²`) ...
+    /// `S² − r²` is shifted right by this (`L − 53`, `L` the bit length of `S²`) to below
+    /// 2⁴⁷ ...
     pre: u32,
-    /// ... and multiplied by `2^(63 + L) / S²` (in (2^63, 2^64]) to give `u` in Q.64 as the
-    /// high word.
+    /// ... and multiplied by `2^(51 + L) / S²` (in (2^51, 2^52)) to give `u` in Q.52 as the
+    /// product's high 52 bits.
     inv_s2: u64,
     /// `c / S²` normalised into (2^61, 2^63) (0 without a dashpot) ...
     coef_s2: i64,
@@ -88,6 +99,14 @@ fn mul_hi(a: u64, b: u64) -> u64 {
     ((a as u128 * b as u128) >> 64) as u64
 }
 
+/// Bits 52 and up of `a · b` for `a, b < 2⁵²`: their product in Q.52 when both are (an IFMA
+/// lane's `vpmadd52huq`). The series' definition; [`series`] computes it as a 64-bit high
+/// word.
+#[cfg(test)]
+fn mul_hi52(a: u64, b: u64) -> u64 {
+    ((a as u128 * b as u128) >> LIMB) as u64
+}
+
 impl PairLaw {
     /// The constants of a pair of contact distance `s` (raw Length, > 0) and dashpot
     /// coefficient `coef` (raw Q32.32, ≥ 0); `None` for a dashpot too strong for the pair's
@@ -113,12 +132,21 @@ impl PairLaw {
             s2,
             series_max: if series { s2 >> SERIES_RANGE } else { 0 },
             pre: l.saturating_sub(SERIES_BITS),
-            // 2^127 / top64 = 2^(63 + L) / S², in (2^63, 2^64]: 2^64 only for a power of two,
+            // 2^115 / top64 = 2^(51 + L) / S², in (2^51, 2^52]: 2^52 only for a power of two,
             // kept just below.
-            inv_s2: ((1u128 << 127) / top64(s2).max(1) as u128).min(u64::MAX as u128) as u64,
+            inv_s2: ((1u128 << 115) / top64(s2).max(1) as u128).min((1 << LIMB) - 1) as u64,
             coef_s2,
             coef_shift,
         })
+    }
+
+    /// `S²` (raw) and, if the pair takes the series, its shift and inverse: what
+    /// [`crate::lanes`] reads.
+    pub(crate) fn lane_constants(&self) -> (u128, Option<(u32, u64)>) {
+        (
+            self.s2,
+            (self.series_max > 0).then_some((self.pre, self.inv_s2)),
+        )
     }
 
     /// `q = S/r − 1` in Q.64 for a pair in contact, `r2 = r² < S²` (raw), `4 r² ≥ S²`.
@@ -126,14 +154,7 @@ impl PairLaw {
     pub(crate) fn q(&self, r2: u128) -> u64 {
         let eps = self.s2 - r2;
         if eps <= self.series_max {
-            // eps < 2^(L − 6), so eps >> (L − 65) < 2^59.
-            let u = mul_hi((eps >> self.pre) as u64, self.inv_s2);
-            // Horner from the highest term: every partial sum stays below 1.
-            let mut acc = SERIES[6];
-            for &c in SERIES[..6].iter().rev() {
-                acc = c + mul_hi(u, acc);
-            }
-            mul_hi(u, acc)
+            series((eps >> self.pre) as u64, self.inv_s2) << LIMB_UP
         } else {
             self.q_exact(r2)
         }
@@ -167,6 +188,25 @@ impl PairLaw {
         }
     }
 }
+
+/// `q` in Q.52 from `x = (S² − r²) >> pre` (below 2⁴⁷) and `inv = 2^(51 + L) / S²`: the
+/// series, by Horner from its highest term (every partial sum stays below 1).
+#[inline(always)]
+pub(crate) fn series(x: u64, inv: u64) -> u64 {
+    // mul_hi(a << 12, b) is mul_hi52(a, b) for a below 2^52 (here below 2^47 and 2^46):
+    // one multiply's high word, with the shift of u done once.
+    let up = LIMB_UP;
+    let u = mul_hi(x << up, inv);
+    let u_up = u << up;
+    let mut acc = SERIES[6];
+    for &c in SERIES[..6].iter().rev() {
+        acc = c + mul_hi(u_up, acc);
+    }
+    mul_hi(u_up, acc)
+}
+
+/// `64 − LIMB`: the shift from a Q.52 number to Q.64.
+const LIMB_UP: u32 = 64 - LIMB;
 
 /// The dashpot of a `t` past an i64 (a literal dashpot at speed) or a large `q`: in i128
 /// with checked products; `None` if a result leaves it.
@@ -331,6 +371,33 @@ mod tests {
             for dot in [i64::MIN, -(1 << 40), -1, 0, 1, 1 << 40, i64::MAX] {
                 assert_eq!(law.dashpot(dot, q), Some(0), "S {s} dot {dot}");
             }
+        }
+    }
+
+    /// The series' 64-bit high words are its definition's 52-bit products (what an IFMA
+    /// lane computes), over the whole input range and at its ends.
+    #[test]
+    fn the_series_is_its_52_bit_definition() {
+        let reference = |x: u64, inv: u64| {
+            let u = mul_hi52(x, inv);
+            let mut acc = SERIES[6];
+            for &c in SERIES[..6].iter().rev() {
+                acc = c + mul_hi52(u, acc);
+            }
+            mul_hi52(u, acc)
+        };
+        let mut z = 0x2545_f491_4f6c_dd1du64;
+        for k in 0..100_000u64 {
+            z ^= z << 13;
+            z ^= z >> 7;
+            z ^= z << 17;
+            let x = match k % 4 {
+                0 => (1 << 47) - 1,
+                1 => z >> (17 + k % 40),
+                _ => z >> 17,
+            };
+            let inv = (1 << 51) + (z >> 13) % (1 << 51);
+            assert_eq!(series(x, inv), reference(x, inv), "x {x} inv {inv}");
         }
     }
 

@@ -67,7 +67,7 @@
 //! # Ok::<(), Error>(())
 //! ```
 #![no_std]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 #![deny(missing_docs)]
 #![warn(missing_debug_implementations)]
 #![deny(clippy::float_arithmetic)]
@@ -84,6 +84,7 @@ pub mod error;
 pub mod fire;
 pub mod hash;
 pub mod image;
+mod lanes;
 pub mod model;
 pub mod neighbor;
 pub mod pair;
@@ -98,7 +99,7 @@ pub use classes::{ClassMap, PerParticle, Uniform};
 pub use contacts::{count_contacts, Contact, ContactPartner, ContactTotals};
 pub use error::{Body, Error};
 pub use fire::{Fire, FireModel, FireReport, FireSpec, FireSums, WallPower};
-pub use model::{Model, ModelSpec, MAX_CLASSES};
+pub use model::{ForceKernel, Model, ModelSpec, MAX_CLASSES};
 pub use neighbor::{wrap_positions, ListState, NeighborBuffers, NeighborList};
 pub use state::{State, TopWall};
 pub use step::{

@@ -53,6 +53,19 @@ pub struct ModelSpec<'a> {
     pub gravity_kick: crate::units::Speed,
 }
 
+/// How the one-thread force kernel takes its list entries ([`Model::set_force_kernel`]);
+/// every way gives the same bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ForceKernel {
+    /// One entry at a time (the default on a CPU without AVX-512 IFMA).
+    Entries,
+    /// By blocks of entries, their contact tests and overlap series entry by entry.
+    Blocks,
+    /// By blocks, their contact tests and overlap series eight at a time on AVX-512 IFMA
+    /// lanes (the default where the CPU has them).
+    Lanes,
+}
+
 /// Derived, immutable tables for the kernels.
 #[derive(Debug, Clone)]
 pub struct Model {
@@ -62,6 +75,12 @@ pub struct Model {
     pub(crate) contact2: [[u128; MAX_CLASSES]; MAX_CLASSES],
     /// The contact law's constants of each class pair.
     pub(crate) pair_law: [[crate::contact_law::PairLaw; MAX_CLASSES]; MAX_CLASSES],
+    /// The same for the force kernel's lanes, by `ci · MAX_CLASSES + cj`.
+    pub(crate) lane_laws: crate::lanes::LaneLaws,
+    /// Whether the one-thread force kernel takes list entries by blocks ...
+    pub(crate) blocked: bool,
+    /// ... and classifies them on IFMA lanes (only where the CPU has them).
+    pub(crate) lanes: bool,
     /// `(R_i + R_j + skin)^2`, raw, twice the Length fraction.
     pub(crate) cutoff2: [[u128; MAX_CLASSES]; MAX_CLASSES],
     /// `dt / m`, raw Q.60.
@@ -200,6 +219,9 @@ impl Model {
             contact2: [[0; MAX_CLASSES]; MAX_CLASSES],
             cutoff2: [[0; MAX_CLASSES]; MAX_CLASSES],
             pair_law: [[crate::contact_law::PairLaw::default(); MAX_CLASSES]; MAX_CLASSES],
+            lane_laws: crate::lanes::LaneLaws::default(),
+            blocked: crate::lanes::available(),
+            lanes: crate::lanes::available(),
             kick: [0; MAX_CLASSES],
             mass: [0; MAX_CLASSES],
             damp_pair: [[0; MAX_CLASSES]; MAX_CLASSES],
@@ -280,6 +302,8 @@ impl Model {
                         "damping",
                         "at most ~2^44 per (R_i + R_j)^2 of each pair, reduced",
                     ))?;
+                let (s2, series) = m.pair_law[a][b].lane_constants();
+                m.lane_laws.set(a * MAX_CLASSES + b, s2, series);
                 // Summed in a fixed order so the table is exactly symmetric.
                 let (lo, hi) = if a <= b { (ma, mb) } else { (mb, ma) };
                 m.damp_pair[a][b] = term(m.coef_pair[a][b], &[lo, hi])?;
@@ -407,6 +431,24 @@ impl Model {
     /// The time step.
     pub fn dt(&self) -> Ratio {
         Ratio::from_bits(self.dt)
+    }
+
+    /// How the one-thread force kernel takes its list entries.
+    pub fn force_kernel(&self) -> ForceKernel {
+        match (self.blocked, self.lanes) {
+            (false, _) => ForceKernel::Entries,
+            (true, false) => ForceKernel::Blocks,
+            (true, true) => ForceKernel::Lanes,
+        }
+    }
+
+    /// Sets how the one-thread force kernel takes its list entries (the bits are the same
+    /// every way) and returns the way set: [`ForceKernel::Lanes`] on a CPU without them
+    /// gives [`ForceKernel::Blocks`].
+    pub fn set_force_kernel(&mut self, kernel: ForceKernel) -> ForceKernel {
+        self.blocked = kernel != ForceKernel::Entries;
+        self.lanes = kernel == ForceKernel::Lanes && crate::lanes::available();
+        self.force_kernel()
     }
 
     /// Largest speed component the step accepts before reporting a blow-up.

@@ -21,7 +21,7 @@ const CASES: &[(&str, &str)] = &[
     ),
     (
         "version = \"0.1.0\"\nparticles = 40\n",
-        "contact_law = 1 is not allowed: this build computes contact law 2 only",
+        "contact_law = 1 is not allowed: this build computes contact law 3 only",
     ),
     ("[sizes]\nshape = 1\n", "unknown key `shape` in [sizes] (allowed: source, diameters"),
     ("frobnicate = 1\n", "line 1: unknown key `frobnicate` at the top level (allowed: alpha, particles, seed, init_fnv, contact_law, version)"),

@@ -54,7 +54,7 @@ fn another_job_or_an_unreadable_record_is_refused_until_restart() {
             // A record of a law-1 build: the same job but for the law, which it lacks.
             |d| drop_key(d, "contact_law"),
             &[],
-            "holds the packing of another job (config.toml differs: contact_law 1 -> 2)",
+            "holds the packing of another job (config.toml differs: contact_law 1 -> 3)",
         ),
         (
             "FIRE with the wall in the shared power",

@@ -12,6 +12,7 @@
 
 use crate::support::paper_packing;
 use polypack_core::hash::state_hash;
+use polypack_core::ForceKernel;
 use polypack_host::setup::packing::Numerics;
 use polypack_host::setup::physics::Physics;
 use std::fmt::Write as _;
@@ -112,6 +113,20 @@ fn replay(g: &Golden) -> (String, u64, usize, u64) {
 
 /// [`replay`] with the stepping on `threads` threads.
 fn replay_on(g: &Golden, threads: usize) -> (String, u64, usize, u64) {
+    replay_with(g, threads, None)
+}
+
+/// [`replay_on`] with the one-thread force kernel `kernel` (`None`: the model's default).
+fn replay_with(
+    g: &Golden,
+    threads: usize,
+    kernel: Option<ForceKernel>,
+) -> (String, u64, usize, u64) {
+    let set = |model: &mut polypack_core::Model| {
+        if let Some(k) = kernel {
+            model.set_force_kernel(k);
+        }
+    };
     let physics = Physics {
         damping: g.damping,
         ..Physics::default()
@@ -123,6 +138,7 @@ fn replay_on(g: &Golden, threads: usize) -> (String, u64, usize, u64) {
     };
     let mut p = paper_packing(&physics, g.alpha, g.particles, 1, &num).expect("setup");
     p.sim.set_threads(threads);
+    set(&mut p.sim.model);
     p.sim.run(g.steps).expect("steps");
     if g.relax > 0 {
         let r = polypack_host::protocol::RelaxSettings::default();
@@ -134,6 +150,7 @@ fn replay_on(g: &Golden, threads: usize) -> (String, u64, usize, u64) {
                 r.wall_power,
             )
             .expect("relaxation model");
+        set(&mut p.sim.model);
         for v in &mut p.sim.velocities {
             *v = [polypack_core::Speed::ZERO; 3];
         }
@@ -232,6 +249,33 @@ fn golden_scenes_are_the_same_bits_on_any_number_of_threads() {
             assert!(
                 first.is_none(),
                 "{} on {threads} threads differs at particle {first:?} (hash {hash:016x})",
+                g.name
+            );
+        }
+    }
+}
+
+/// Every one-thread force kernel gives the golden bits: one entry at a time, by blocks, and
+/// on IFMA lanes (where the CPU has none, `Lanes` runs as `Blocks`), damped and undamped,
+/// with one class and several, and through a relaxation.
+#[test]
+fn golden_scenes_are_the_same_bits_with_every_force_kernel() {
+    for g in SCENES
+        .iter()
+        .filter(|g| ["a1-capped", "a5-literal", "a3-undamped", "a3-fire"].contains(&g.name))
+    {
+        let want = std::fs::read_to_string(path(g.name)).expect("golden file");
+        let body = want.split_once('\n').expect("header").1;
+        for kernel in [
+            ForceKernel::Entries,
+            ForceKernel::Blocks,
+            ForceKernel::Lanes,
+        ] {
+            let (text, hash, _, _) = replay_with(g, 1, Some(kernel));
+            let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
+            assert!(
+                first.is_none(),
+                "{} with {kernel:?} differs at particle {first:?} (hash {hash:016x})",
                 g.name
             );
         }

@@ -24,6 +24,8 @@
 //!
 //! With `c_n = 0` none of this work is done (a separate monomorphised kernel).
 
+mod blocked;
+
 use crate::classes::ClassMap;
 use crate::contact_law;
 use crate::error::{Body, Buffer, Error};
@@ -183,23 +185,51 @@ pub(crate) fn forces_on_one_thread<C: ClassMap>(
     } else {
         &mut []
     };
-    let (wall_f, wall_b) = accumulate_forces(
-        model,
-        classes,
-        state.positions,
-        state.velocities,
-        state.wall,
-        checked,
-        &ws.neighbors,
-        {
-            let mut all = Some(0..n);
-            move || all.take()
-        },
-        &mut SliceSums {
-            forces: &mut ws.forces[..n],
-            damp,
-        },
-    )?;
+    let mut sums = SliceSums {
+        forces: &mut ws.forces[..n],
+        damp,
+    };
+    let (wall_f, wall_b) = if model.blocked {
+        let (pos, vel, wall) = (&*state.positions, &*state.velocities, &*state.wall);
+        if model.damped() {
+            blocked::forces_blocked::<C, _, true>(
+                model,
+                classes,
+                pos,
+                vel,
+                wall,
+                &ws.neighbors,
+                0..n,
+                &mut sums,
+            )
+        } else {
+            blocked::forces_blocked::<C, _, false>(
+                model,
+                classes,
+                pos,
+                vel,
+                wall,
+                &ws.neighbors,
+                0..n,
+                &mut sums,
+            )
+        }?
+    } else {
+        accumulate_forces(
+            model,
+            classes,
+            state.positions,
+            state.velocities,
+            state.wall,
+            checked,
+            &ws.neighbors,
+            {
+                let mut all = Some(0..n);
+                move || all.take()
+            },
+            &mut sums,
+        )?
+    };
     Ok((rebuilt, wall_f, wall_b))
 }
 
@@ -317,64 +347,169 @@ where
     V: Vectors<Speed> + ?Sized,
     S: ForceSums + ?Sized,
 {
-    let wall_z = wall.z.to_bits();
-    let wall_v = wall.vz.to_bits();
-    let (mut wall_f, mut wall_b) = (0i64, 0i64);
+    let mut walls = WallSums::default();
     for i in range {
-        let ci = classes.class_of(i);
-        let ri = model.radius[ci];
-        let xi = pos.at(i);
-        let vi = if DAMPED {
-            vel.at(i).map(|v| v.to_bits())
-        } else {
-            [0; 3]
-        };
-        let mut fi = [0i64; 3];
-        let mut bi = 0i64;
+        let mut p = Particle::<DAMPED>::new(model, classes, pos, vel, i);
         for &e in neighbors.neighbors(i) {
-            let j = image::partner(e);
-            let cj = classes.class_of(j);
-            let d = listed_separation(&xi, &pos.at(j), model.image_shift[image::code(e)]);
-            let r2 = norm2(&d);
-            if r2 >= model.contact2[ci][cj] {
-                continue;
-            }
-            // r < S/2, an overlap of more than half the contact distance: refused.
-            if r2 << 2 < model.contact2[ci][cj] {
-                return Err(Error::ExcessiveOverlap {
-                    i,
-                    with: Body::Particle(j),
-                });
-            }
-            let law = &model.pair_law[ci][cj];
-            let q = law.q(r2);
-            let mut g = q as i128;
-            if DAMPED {
-                let vj = vel.at(j);
-                // |v| <= speed limit < 2^61, so differences fit an i64 and each product is a
-                // single 64x64 multiply.
-                let mut dot = 0i128;
-                for k in 0..3 {
-                    dot += (vj[k].to_bits() - vi[k]) as i128 * d[k] as i128;
-                }
-                let dot =
-                    i64::try_from(dot >> LENGTH_FRAC).map_err(|_| overflow("normal speed", i))?;
-                g -= law.dashpot(dot, q).ok_or(overflow("dashpot force", i))?;
-                if g <= 0 {
-                    continue;
-                }
-                let b = model.damp_pair[ci][cj];
-                bi += b;
-                sums.add_damp(j, b)?;
-            }
-            let fv = contact_law::force_vector(g, &d).ok_or(overflow("contact force", i))?;
-            for k in 0..3 {
-                fi[k] = fi[k].checked_sub(fv[k]).ok_or(overflow("force sum", i))?;
-            }
-            sums.add_force(j, fv)?;
+            p.add_entry(model, classes, pos, vel, e, sums)?;
         }
+        p.finish(model, wall, &mut walls, sums)?;
+    }
+    Ok((walls.force, walls.damp))
+}
+
+/// The top wall's contact force and dashpot sum over the particles of a range.
+#[derive(Debug, Default)]
+pub(crate) struct WallSums {
+    pub(crate) force: i64,
+    pub(crate) damp: i64,
+}
+
+/// One particle's sums while the force kernel visits its list entries.
+#[derive(Debug)]
+pub(crate) struct Particle<const DAMPED: bool> {
+    pub(crate) i: usize,
+    pub(crate) ci: usize,
+    pub(crate) xi: [crate::units::Length; 3],
+    /// Its velocity (raw), zero when undamped.
+    pub(crate) vi: [i64; 3],
+    /// Force sum of its contacts (raw Force).
+    pub(crate) fi: [i64; 3],
+    /// Dashpot sum of its contacts (raw Q32.32).
+    pub(crate) bi: i64,
+}
+
+impl<const DAMPED: bool> Particle<DAMPED> {
+    #[inline(always)]
+    pub(crate) fn new<C, P, V>(model: &Model, classes: &C, pos: &P, vel: &V, i: usize) -> Self
+    where
+        C: ClassMap,
+        P: Vectors<crate::units::Length> + ?Sized,
+        V: Vectors<Speed> + ?Sized,
+    {
+        let _ = model;
+        Particle {
+            i,
+            ci: classes.class_of(i),
+            xi: pos.at(i),
+            vi: if DAMPED {
+                vel.at(i).map(|v| v.to_bits())
+            } else {
+                [0; 3]
+            },
+            fi: [0; 3],
+            bi: 0,
+        }
+    }
+
+    /// Adds the force of list entry `e`, if its pair is in contact.
+    #[inline(always)]
+    pub(crate) fn add_entry<C, P, V, S>(
+        &mut self,
+        model: &Model,
+        classes: &C,
+        pos: &P,
+        vel: &V,
+        e: u32,
+        sums: &mut S,
+    ) -> Result<(), Error>
+    where
+        C: ClassMap,
+        P: Vectors<crate::units::Length> + ?Sized,
+        V: Vectors<Speed> + ?Sized,
+        S: ForceSums + ?Sized,
+    {
+        let j = image::partner(e);
+        let cj = classes.class_of(j);
+        let d = listed_separation(&self.xi, &pos.at(j), model.image_shift[image::code(e)]);
+        let r2 = norm2(&d);
+        let s2 = model.contact2[self.ci][cj];
+        if r2 >= s2 {
+            return Ok(());
+        }
+        // r < S/2, an overlap of more than half the contact distance: refused.
+        if r2 << 2 < s2 {
+            return Err(Error::ExcessiveOverlap {
+                i: self.i,
+                with: Body::Particle(j),
+            });
+        }
+        let q = model.pair_law[self.ci][cj].q(r2);
+        self.add_contact(model, vel, j, cj, &d, q, sums)
+    }
+
+    /// Adds the force of a contact with `j` (class `cj`) at separation `d` and overlap `q`
+    /// (Q.64, [`contact_law`]).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn add_contact<V, S>(
+        &mut self,
+        model: &Model,
+        vel: &V,
+        j: usize,
+        cj: usize,
+        d: &[i64; 3],
+        q: u64,
+        sums: &mut S,
+    ) -> Result<(), Error>
+    where
+        V: Vectors<Speed> + ?Sized,
+        S: ForceSums + ?Sized,
+    {
+        let i = self.i;
+        let mut g = q as i128;
+        if DAMPED {
+            let law = &model.pair_law[self.ci][cj];
+            let vj = vel.at(j);
+            // |v| <= speed limit < 2^61, so differences fit an i64 and each product is a
+            // single 64x64 multiply.
+            let mut dot = 0i128;
+            for k in 0..3 {
+                dot += (vj[k].to_bits() - self.vi[k]) as i128 * d[k] as i128;
+            }
+            let dot = i64::try_from(dot >> LENGTH_FRAC).map_err(|_| overflow("normal speed", i))?;
+            g -= law.dashpot(dot, q).ok_or(overflow("dashpot force", i))?;
+            if g <= 0 {
+                return Ok(());
+            }
+            let b = model.damp_pair[self.ci][cj];
+            self.bi += b;
+            sums.add_damp(j, b)?;
+        }
+        let fv = contact_law::force_vector(g, d).ok_or(overflow("contact force", i))?;
+        self.add_force(j, fv, sums)
+    }
+
+    /// Adds a contact's force on `j`, `fv`, to `j`'s sums and its opposite to this
+    /// particle's.
+    #[inline(always)]
+    pub(crate) fn add_force<S: ForceSums + ?Sized>(
+        &mut self,
+        j: usize,
+        fv: [i64; 3],
+        sums: &mut S,
+    ) -> Result<(), Error> {
+        for k in 0..3 {
+            self.fi[k] = self.fi[k]
+                .checked_sub(fv[k])
+                .ok_or(overflow("force sum", self.i))?;
+        }
+        sums.add_force(j, fv)
+    }
+
+    /// Adds the walls' forces and puts the particle's sums into `sums`.
+    #[inline(always)]
+    pub(crate) fn finish<S: ForceSums + ?Sized>(
+        mut self,
+        model: &Model,
+        wall: &crate::state::TopWall,
+        walls: &mut WallSums,
+        sums: &mut S,
+    ) -> Result<(), Error> {
+        let (i, ci, vi) = (self.i, self.ci, self.vi);
+        let ri = model.radius[ci];
         // Bottom wall at z = 0.
-        let z = xi[2].to_bits();
+        let z = self.xi[2].to_bits();
         let delta = ri - z;
         if delta > 0 {
             if delta > ri {
@@ -389,14 +524,14 @@ where
             }
             if f > 0 {
                 let f = i64::try_from(f).map_err(|_| overflow("wall force", i))?;
-                fi[2] = fi[2].checked_add(f).ok_or(overflow("force sum", i))?;
+                self.fi[2] = self.fi[2].checked_add(f).ok_or(overflow("force sum", i))?;
                 if DAMPED {
-                    bi += model.damp_bottom[ci];
+                    self.bi += model.damp_bottom[ci];
                 }
             }
         }
         // Top wall.
-        let delta = z + ri - wall_z;
+        let delta = z + ri - wall.z.to_bits();
         if delta > 0 {
             if delta > ri {
                 return Err(Error::ExcessiveOverlap {
@@ -406,24 +541,24 @@ where
             }
             let mut f = (delta as i128) << ELASTIC_SHIFT;
             if DAMPED {
-                f += mul_round(model.coef_top[ci], vi[2] - wall_v, DASHPOT_SHIFT);
+                f += mul_round(model.coef_top[ci], vi[2] - wall.vz.to_bits(), DASHPOT_SHIFT);
             }
             if f > 0 {
                 let f = i64::try_from(f).map_err(|_| overflow("wall force", i))?;
-                fi[2] = fi[2].checked_sub(f).ok_or(overflow("force sum", i))?;
-                add(&mut wall_f, f, NONE)?;
+                self.fi[2] = self.fi[2].checked_sub(f).ok_or(overflow("force sum", i))?;
+                add(&mut walls.force, f, NONE)?;
                 if DAMPED {
-                    bi += model.damp_top[ci];
-                    add(&mut wall_b, model.damp_top[ci], NONE)?;
+                    self.bi += model.damp_top[ci];
+                    add(&mut walls.damp, model.damp_top[ci], NONE)?;
                 }
             }
         }
-        sums.add_force(i, fi)?;
+        sums.add_force(i, self.fi)?;
         if DAMPED {
-            sums.add_damp(i, bi)?;
+            sums.add_damp(i, self.bi)?;
         }
+        Ok(())
     }
-    Ok((wall_f, wall_b))
 }
 
 /// `dv / (1 + b)` with `b` the raw Q32.32 dashpot sum, rounded to nearest.

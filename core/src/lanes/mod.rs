@@ -1,0 +1,462 @@
+//! The force kernel's contact test and overlap series for eight list entries at once, on
+//! AVX-512 IFMA lanes where the CPU has them, with the same bits as the one-entry path.
+//!
+//! The one-thread force kernel ([`crate::step`]) takes a particle block's list entries in
+//! three passes: their separations (scalar: a load of each partner), then here, eight at a
+//! time, the squared distance, the contact and overlap tests and the series of
+//! [`crate::contact_law`] (all exact integer arithmetic on 52-bit limbs), then the forces,
+//! in list order (scalar: sums into other particles). An entry a lane cannot take (an
+//! overlap past the series or past half the contact distance, a separation of 2⁵² or more)
+//! is marked for the one-entry path, so a lane never decides an error or a rare case.
+//!
+//! [`classify_scalar`] is the same function entry by entry; the tests hold the two equal,
+//! and the golden files hold the kernel's bits on machines with and without the lanes.
+
+use crate::contact_law::{force_vector, series, LIMB, SERIES_RANGE};
+use crate::model::MAX_CLASSES;
+use crate::pair::norm2;
+
+#[cfg(target_arch = "x86_64")]
+mod ifma;
+
+/// List entries of a block (a multiple of the lane count, and the bits of a `u64`).
+pub(crate) const BLOCK: usize = 64;
+
+/// Entries per lane group.
+pub(crate) const LANES: usize = 8;
+
+/// `pre` of a class pair the lanes do not take (no series, or `S²` past 104 bits).
+const NO_LANE: u64 = 64;
+
+/// The class pairs' constants as the lanes read them, indexed by `ci · MAX_CLASSES + cj`.
+#[derive(Debug, Clone)]
+pub(crate) struct LaneLaws {
+    /// `S²` above its low 52 bits.
+    s2_hi: [u64; MAX_CLASSES * MAX_CLASSES],
+    /// The low 52 bits of `S²`.
+    s2_lo: [u64; MAX_CLASSES * MAX_CLASSES],
+    /// The series' shift of `S² − r²` ([`NO_LANE`]: the pair takes the one-entry path).
+    pre: [u64; MAX_CLASSES * MAX_CLASSES],
+    /// The series' `2^(51 + L) / S²`.
+    inv: [u64; MAX_CLASSES * MAX_CLASSES],
+}
+
+impl Default for LaneLaws {
+    fn default() -> Self {
+        LaneLaws {
+            s2_hi: [0; MAX_CLASSES * MAX_CLASSES],
+            s2_lo: [0; MAX_CLASSES * MAX_CLASSES],
+            pre: [NO_LANE; MAX_CLASSES * MAX_CLASSES],
+            inv: [0; MAX_CLASSES * MAX_CLASSES],
+        }
+    }
+}
+
+impl LaneLaws {
+    /// Sets pair `index`'s constants from its `S²` and its series' shift and inverse
+    /// (`None`: no series).
+    pub(crate) fn set(&mut self, index: usize, s2: u128, series: Option<(u32, u64)>) {
+        self.s2_hi[index] = (s2 >> LIMB) as u64;
+        self.s2_lo[index] = (s2 & LOW) as u64;
+        // S² below 2^104, so that r² and S² are two limbs and `pre` at most 51.
+        let (pre, inv) = match series {
+            Some((pre, inv)) if s2 >> 104 == 0 => (pre as u64, inv),
+            _ => (NO_LANE, 0),
+        };
+        self.pre[index] = pre;
+        self.inv[index] = inv;
+    }
+}
+
+/// The low 52 bits.
+const LOW: u128 = (1 << LIMB) - 1;
+
+/// A block's entries between the kernel's passes.
+#[derive(Debug)]
+pub(crate) struct Block {
+    /// Separations `x_j − x_i` (raw Length), by axis.
+    pub(crate) d: [[i64; BLOCK]; 3],
+    /// The partner's index.
+    pub(crate) j: [u32; BLOCK],
+    /// Class pair index `ci · MAX_CLASSES + cj`.
+    pub(crate) pair: [u32; BLOCK],
+    /// `q` (Q.64) of the entries marked in `contact`.
+    pub(crate) q: [u64; BLOCK],
+    /// Their elastic force vectors `q (x_j − x_i)` (raw Force), by axis: the force on `j`
+    /// without a dashpot.
+    pub(crate) f: [[i64; BLOCK]; 3],
+    /// Bit `k`: entry `k` is a contact in the series.
+    pub(crate) contact: u64,
+    /// Bit `k`: entry `k` takes the one-entry path.
+    pub(crate) scalar: u64,
+}
+
+impl Default for Block {
+    fn default() -> Self {
+        Block {
+            d: [[0; BLOCK]; 3],
+            j: [0; BLOCK],
+            pair: [0; BLOCK],
+            q: [0; BLOCK],
+            f: [[0; BLOCK]; 3],
+            contact: 0,
+            scalar: 0,
+        }
+    }
+}
+
+/// Whether this CPU runs the IFMA lanes: AVX-512F and IFMA, with the operating system
+/// saving the vector registers.
+pub(crate) fn available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        ifma::available()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Classifies the first `n` entries of `block` (see [`Block`]) on the lanes when `lanes`
+/// (only ever set where [`available`]), else entry by entry; `single`: every entry's pair
+/// is index 0; `FORCES`: with the elastic force vectors.
+#[inline]
+pub(crate) fn classify<const FORCES: bool>(
+    laws: &LaneLaws,
+    block: &mut Block,
+    n: usize,
+    single: bool,
+    lanes: bool,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if lanes {
+        ifma::classify::<FORCES>(laws, block, n, single);
+        return;
+    }
+    let _ = lanes;
+    classify_scalar::<FORCES>(laws, block, n, single);
+}
+
+/// [`classify`] entry by entry: the lanes' function, written out.
+pub(crate) fn classify_scalar<const FORCES: bool>(
+    laws: &LaneLaws,
+    block: &mut Block,
+    n: usize,
+    single: bool,
+) {
+    block.contact = 0;
+    block.scalar = 0;
+    for k in 0..n.min(BLOCK) {
+        let p = if single { 0 } else { block.pair[k] as usize };
+        let d = [block.d[0][k], block.d[1][k], block.d[2][k]];
+        let bit = 1u64 << k;
+        if d.iter().any(|x| x.unsigned_abs() >= 1 << LIMB) {
+            block.scalar |= bit;
+            continue;
+        }
+        let r2 = norm2(&d);
+        let s2 = ((laws.s2_hi[p] as u128) << LIMB) | laws.s2_lo[p] as u128;
+        if r2 >= s2 {
+            continue;
+        }
+        let eps = s2 - r2;
+        // Past the series (and so past half the contact distance, 4 r² < S², which the
+        // one-entry path refuses), or no series.
+        if laws.pre[p] == NO_LANE || eps > s2 >> SERIES_RANGE {
+            block.scalar |= bit;
+            continue;
+        }
+        let q = series((eps >> laws.pre[p]) as u64, laws.inv[p]) << (64 - LIMB);
+        if FORCES {
+            // q < 2^58 in the series, so the force vector is in range.
+            let f = force_vector(q as i128, &d).unwrap_or_default();
+            for axis in 0..3 {
+                block.f[axis][k] = f[axis];
+            }
+        }
+        block.q[k] = q;
+        block.contact |= bit;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact_law::PairLaw;
+    use crate::units::LENGTH_FRAC;
+    use std::vec::Vec;
+
+    /// A xorshift stream: the tests' inputs, reproducible.
+    struct Stream(u64);
+
+    impl Stream {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+        fn below(&mut self, n: u64) -> u64 {
+            self.next() % n
+        }
+    }
+
+    const D: i64 = 1 << LENGTH_FRAC;
+
+    /// Contact distances (raw) of the test's class pairs: host-like sizes, the series'
+    /// smallest and past the lanes' largest `S²` (those two take the one-entry path).
+    const CONTACTS: [i64; 7] = [
+        D,
+        D * 3 / 2,
+        5 * D,
+        3 * D + 7,
+        16 * D + 12345,
+        1 << 26,
+        1 << 53,
+    ];
+
+    fn laws() -> (LaneLaws, [PairLaw; CONTACTS.len()]) {
+        let mut lanes = LaneLaws::default();
+        let laws = CONTACTS.map(|s| PairLaw::new(s, 0).expect("law"));
+        for (p, law) in laws.iter().enumerate() {
+            let (s2, series) = law.lane_constants();
+            lanes.set(p, s2, series);
+        }
+        (lanes, laws)
+    }
+
+    /// A separation of pair `s` in one of the cases the lanes tell apart: apart, in the
+    /// series, past it, past half the contact distance, out of the limbs, or at the
+    /// boundaries between them along an axis (where `r²` is a square, so it can hit them).
+    fn separation(rng: &mut Stream, s: i64) -> [i64; 3] {
+        let sign = |rng: &mut Stream, x: i64| if rng.below(2) == 0 { x } else { -x };
+        let frac = |rng: &mut Stream, lo: f64, hi: f64| {
+            #[allow(clippy::float_arithmetic)]
+            let f = lo + (hi - lo) * (rng.below(1 << 20) as f64 / (1 << 20) as f64);
+            f
+        };
+        #[allow(clippy::float_arithmetic)]
+        let along = |r: f64| -> [i64; 3] {
+            let dir = [0.48f64, -0.6, 0.64];
+            dir.map(|c| (c * r) as i64)
+        };
+        #[allow(clippy::float_arithmetic)]
+        let sf = s as f64;
+        let axis = |x: i64| [x, 0, 0];
+        #[allow(clippy::float_arithmetic)]
+        match rng.below(9) {
+            0 => along(sf * frac(rng, 1.0, 1.3)),
+            1 => along(sf * (1.0 - frac(rng, 1e-9, 1e-2))),
+            2 => along(sf * frac(rng, 0.5, 0.99)),
+            3 => along(sf * frac(rng, 0.0, 0.5)),
+            4 => {
+                let x = (1 << 52) + rng.below(1 << 40) as i64;
+                [sign(rng, x), 7, -3]
+            }
+            // r² = S² and its neighbours.
+            5 => {
+                let x = s + rng.below(3) as i64 - 1;
+                axis(sign(rng, x))
+            }
+            // 4 r² = S² and its neighbours.
+            6 => {
+                let x = s / 2 + rng.below(3) as i64 - 1;
+                axis(sign(rng, x))
+            }
+            // S² − r² = S² >> 6 and its neighbours: r = S sqrt(63/64).
+            7 => {
+                let x = (sf * (63f64 / 64.0).sqrt()) as i64 + rng.below(5) as i64 - 2;
+                axis(sign(rng, x))
+            }
+            _ => {
+                let mut c = || {
+                    let x = rng.below(s as u64 + 1) as i64;
+                    sign(rng, x)
+                };
+                [c(), c(), c()]
+            }
+        }
+    }
+
+    /// A separation with `r² = t` exactly, if a short search finds one.
+    fn three_squares(t: u128) -> Option<[i64; 3]> {
+        let top = t.isqrt();
+        for x in (top.saturating_sub(20_000)..=top).rev() {
+            let rest = t - x * x;
+            let y0 = rest.isqrt();
+            for y in (y0.saturating_sub(400)..=y0).rev() {
+                let z2 = rest - y * y;
+                let z = z2.isqrt();
+                if z * z == z2 {
+                    return Some([x as i64, -(y as i64), z as i64]);
+                }
+            }
+        }
+        None
+    }
+
+    /// Separations at the series' edge of pair `s`: `S² − r²` at `S² >> 6` and one either
+    /// side.
+    fn series_edges(s: i64) -> Vec<(i32, [i64; 3])> {
+        let s2 = (s as u128) * (s as u128);
+        let edge = s2 - (s2 >> SERIES_RANGE);
+        (-1..=1)
+            .filter_map(|o: i32| Some((o, three_squares((edge as i128 + o as i128) as u128)?)))
+            .collect()
+    }
+
+    /// Blocks of every length over the cases and pairs above.
+    fn blocks(mut each: impl FnMut(&mut Block, usize, bool)) {
+        let mut rng = Stream(0x9e37_79b9_7f4a_7c15);
+        let mut block = Block::default();
+        let edges: Vec<Vec<(i32, [i64; 3])>> = CONTACTS.iter().map(|&s| series_edges(s)).collect();
+        // Each side of the edge and the edge itself, for some pair (an `r²` that is not a
+        // sum of three squares, such as 4^37 · 63 at S = d_min, no separation reaches).
+        for o in -1..=1 {
+            assert!(edges.iter().flatten().any(|e| e.0 == o), "{edges:?}");
+        }
+        for trial in 0..3000 {
+            let n = 1 + trial % BLOCK;
+            let single = trial % 4 == 0;
+            for k in 0..n {
+                let p = if single {
+                    0
+                } else {
+                    rng.below(CONTACTS.len() as u64) as usize
+                };
+                let d = match rng.below(10) {
+                    0 if !edges[p].is_empty() => {
+                        edges[p][rng.below(edges[p].len() as u64) as usize].1
+                    }
+                    _ => separation(&mut rng, CONTACTS[p]),
+                };
+                for axis in 0..3 {
+                    block.d[axis][k] = d[axis];
+                }
+                block.pair[k] = p as u32;
+            }
+            each(&mut block, n, single);
+        }
+    }
+
+    /// Entry by entry, the classification is the one-entry kernel's: a contact in the
+    /// series has that kernel's `q` and force vector; an entry it would refuse, or take past
+    /// the series, is marked for it; no other entry is marked.
+    #[test]
+    fn entry_by_entry_the_blocks_are_the_one_entry_kernel() {
+        let (lanes, laws) = laws();
+        let (mut contacts, mut scalars) = (0, 0);
+        blocks(|block, n, single| {
+            classify_scalar::<true>(&lanes, block, n, single);
+            for k in 0..n {
+                let p = if single { 0 } else { block.pair[k] as usize };
+                let d = [block.d[0][k], block.d[1][k], block.d[2][k]];
+                let (contact, scalar) = (block.contact >> k & 1 == 1, block.scalar >> k & 1 == 1);
+                assert!(!(contact && scalar), "entry {k} marked twice");
+                if d.iter().any(|x| x.unsigned_abs() >= 1 << 52) {
+                    assert!(scalar, "{d:?}: out of the limbs");
+                    continue;
+                }
+                let (s2, series) = laws[p].lane_constants();
+                let r2 = norm2(&d);
+                if r2 >= s2 {
+                    assert!(!contact && !scalar, "{d:?}: apart");
+                    continue;
+                }
+                let in_series = series.is_some() && s2 >> 104 == 0 && s2 - r2 <= s2 >> 6;
+                if r2 << 2 < s2 || !in_series {
+                    assert!(scalar, "{d:?}: for the one-entry path");
+                    scalars += 1;
+                    continue;
+                }
+                assert!(contact, "{d:?}: a contact in the series");
+                contacts += 1;
+                let q = laws[p].q(r2);
+                assert_eq!(block.q[k], q, "{d:?}");
+                let f = crate::contact_law::force_vector(q as i128, &d).expect("in range");
+                assert_eq!([block.f[0][k], block.f[1][k], block.f[2][k]], f, "{d:?}");
+            }
+        });
+        // The cases are all met, many times.
+        assert!(
+            contacts > 10_000 && scalars > 10_000,
+            "{contacts} {scalars}"
+        );
+    }
+
+    /// On a CPU with IFMA a lane's force component is the scalar force vector's, at the
+    /// rounding's ties (`q |d| mod 2^52 = 2^51`, which random separations almost never meet)
+    /// and around them, for both signs.
+    #[test]
+    fn the_lanes_round_a_force_as_the_scalar_kernel_does() {
+        if !available() {
+            return;
+        }
+        let mut rng = Stream(0x51_7cc1_b727_220a);
+        let mut ties = 0;
+        for trial in 0..20_000 {
+            let mut q = [0u64; 8];
+            let mut d = [0i64; 8];
+            for l in 0..8 {
+                // q = 2^k, |d| = 2^(51 − k) (2m + 1) + δ: a tie at δ = 0.
+                let k = 30 + rng.below(16) as u32;
+                q[l] = if trial % 2 == 0 {
+                    1 << k
+                } else {
+                    rng.below(1 << 46)
+                };
+                let m = rng.below(1 << (k.min(45) - 30 + 1)) as i64;
+                let delta = rng.below(3) as i64 - 1;
+                let a = ((2 * m + 1) << (51 - k)) + delta;
+                d[l] = if rng.below(2) == 0 { a } else { -a };
+                ties += (q[l] as u128 * a.unsigned_abs() as u128 % (1 << 52) == 1 << 51) as u32;
+            }
+            let got = ifma::force_components(&q, &d);
+            for l in 0..8 {
+                let want = crate::contact_law::force_vector((q[l] << 12) as i128, &[d[l], 0, 0])
+                    .expect("in range")[0];
+                assert_eq!(got[l], want, "q {} d {}", q[l], d[l]);
+            }
+        }
+        assert!(ties > 10_000, "{ties} ties");
+    }
+
+    /// On a CPU with IFMA the lanes give every bit the entry-by-entry function gives
+    /// (elsewhere there is nothing to compare: the lanes never run there).
+    #[test]
+    fn the_lanes_give_the_bits_of_the_entry_by_entry_function() {
+        if !available() {
+            return;
+        }
+        let (lanes, _) = laws();
+        blocks(|block, n, single| {
+            for forces in [false, true] {
+                let run = |block: &mut Block, on: bool| {
+                    block.q = [0; BLOCK];
+                    block.f = [[0; BLOCK]; 3];
+                    if forces {
+                        classify::<true>(&lanes, block, n, single, on);
+                    } else {
+                        classify::<false>(&lanes, block, n, single, on);
+                    }
+                    let marked: Vec<usize> =
+                        (0..n).filter(|&k| block.contact >> k & 1 == 1).collect();
+                    let q: Vec<u64> = marked.iter().map(|&k| block.q[k]).collect();
+                    let f: Vec<[i64; 3]> = if forces {
+                        marked
+                            .iter()
+                            .map(|&k| [block.f[0][k], block.f[1][k], block.f[2][k]])
+                            .collect()
+                    } else {
+                        Vec::new()
+                    };
+                    (block.contact, block.scalar, q, f)
+                };
+                let want = run(block, false);
+                let got = run(block, true);
+                assert_eq!(got, want, "n {n} single {single} forces {forces}");
+            }
+        });
+    }
+}

@@ -1,0 +1,117 @@
+//! The one-thread force kernel by blocks of list entries: the separations of a block of
+//! particles' entries first, then their contact tests and overlap series on
+//! [`crate::lanes`], then their forces in list order. The same bits, and the same first
+//! error, as the entry-by-entry kernel ([`super::forces_range`]): an entry the lanes do not
+//! take goes through that kernel's own code.
+
+use super::{Particle, WallSums};
+use crate::classes::ClassMap;
+use crate::error::Error;
+use crate::image::{self, listed_separation};
+use crate::lanes::{classify, Block, BLOCK};
+use crate::model::{Model, MAX_CLASSES};
+use crate::neighbor::NeighborList;
+use crate::state::TopWall;
+use crate::sums::ForceSums;
+use crate::units::{Length, Speed};
+
+/// [`super::forces_range`] on plain slices, by blocks.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn forces_blocked<C, S, const DAMPED: bool>(
+    model: &Model,
+    classes: &C,
+    pos: &[[Length; 3]],
+    vel: &[[Speed; 3]],
+    wall: &TopWall,
+    neighbors: &NeighborList<'_>,
+    range: core::ops::Range<usize>,
+    sums: &mut S,
+) -> Result<(i64, i64), Error>
+where
+    C: ClassMap,
+    S: ForceSums + ?Sized,
+{
+    let mut walls = WallSums::default();
+    let mut block = Block::default();
+    let single = model.n_classes == 1;
+    let mut i = range.start;
+    while i < range.end {
+        // Whole particles' entries, as many as the block holds.
+        let first = i;
+        let mut n = 0;
+        while i < range.end {
+            let entries = neighbors.neighbors(i);
+            if n + entries.len() > BLOCK {
+                break;
+            }
+            let xi = pos[i];
+            let ci = classes.class_of(i);
+            for &e in entries {
+                let j = image::partner(e);
+                let d = listed_separation(&xi, &pos[j], model.image_shift[image::code(e)]);
+                for axis in 0..3 {
+                    block.d[axis][n] = d[axis];
+                }
+                block.j[n] = j as u32;
+                if !single {
+                    block.pair[n] = (ci * MAX_CLASSES + classes.class_of(j)) as u32;
+                }
+                n += 1;
+            }
+            i += 1;
+        }
+        if i == first {
+            // A list longer than a block: entry by entry.
+            let mut p = Particle::<DAMPED>::new(model, classes, pos, vel, i);
+            for &e in neighbors.neighbors(i) {
+                p.add_entry(model, classes, pos, vel, e, sums)?;
+            }
+            p.finish(model, wall, &mut walls, sums)?;
+            i += 1;
+            continue;
+        }
+        // The elastic force vectors are the forces only without a dashpot.
+        if DAMPED {
+            classify::<false>(&model.lane_laws, &mut block, n, single, model.lanes);
+        } else {
+            classify::<true>(&model.lane_laws, &mut block, n, single, model.lanes);
+        }
+        // The forces: each owner's entries that are contacts or the one-entry path's, in
+        // list order (the bits of its slots).
+        let marked = block.contact | block.scalar;
+        let mut start = 0;
+        for owner in first..i {
+            let entries = neighbors.neighbors(owner);
+            let mut p = Particle::<DAMPED>::new(model, classes, pos, vel, owner);
+            let len = entries.len();
+            let mut bits = if len == 0 {
+                0
+            } else {
+                (marked >> start) & (u64::MAX >> (BLOCK - len))
+            };
+            while bits != 0 {
+                let t = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let k = start + t;
+                if block.contact >> k & 1 != 0 && !DAMPED {
+                    let f = [block.f[0][k], block.f[1][k], block.f[2][k]];
+                    p.add_force(block.j[k] as usize, f, sums)?;
+                } else if block.contact >> k & 1 != 0 {
+                    let j = block.j[k] as usize;
+                    let d = [block.d[0][k], block.d[1][k], block.d[2][k]];
+                    let cj = if single {
+                        0
+                    } else {
+                        block.pair[k] as usize % MAX_CLASSES
+                    };
+                    p.add_contact(model, vel, j, cj, &d, block.q[k], sums)?;
+                } else {
+                    p.add_entry(model, classes, pos, vel, entries[t], sums)?;
+                }
+            }
+            p.finish(model, wall, &mut walls, sums)?;
+            start += len;
+        }
+    }
+    Ok((walls.force, walls.damp))
+}

@@ -1,0 +1,84 @@
+//! The one-thread force kernels side by side in one process: `cargo run --release -p
+//! polypack-host --example force_kernels -- results/quick/alpha-1 3 40 20 [fire]` (packing
+//! directory, tiling factor per side, rounds, steps per round, and optionally `fire`: FIRE
+//! iterations of the relaxation's model instead of dynamic steps).
+//!
+//! Two copies of the tiled packing step in alternation, one per kernel ([`ForceKernel`]):
+//! `entries` against `lanes` (or `blocks` where the CPU has no IFMA lanes). Both copies take
+//! the same steps with the same bits, so each round is the same work for both, and the
+//! machine's slow stretches fall on both alike. Prints the median particle-steps per second
+//! of each, their ratio, and checks that the two states end bit-identical.
+
+use polypack_core::{Fire, ForceKernel, WallPower};
+use polypack_host::setup::packing::tile;
+use polypack_host::sweep::load_packing;
+use std::time::Instant;
+
+fn main() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let (dir, k, rounds, steps, fire) = match args.as_slice() {
+        [d, k, r, s] => (d, k, r, s, false),
+        [d, k, r, s, f] if f == "fire" => (d, k, r, s, true),
+        _ => return Err("usage: force_kernels DIR TILE ROUNDS STEPS [fire]".into()),
+    };
+    let parse = |s: &str| s.parse::<usize>().map_err(|e| format!("{s}: {e}"));
+    let (k, rounds, steps) = (parse(k)?, parse(rounds)?, parse(steps)? as u64);
+    let (_, p) = load_packing(std::path::Path::new(dir)).map_err(|e| e.to_string())?;
+    let err = |e: polypack_core::Error| e.to_string();
+    let mut copies = Vec::new();
+    let mut kernels = Vec::new();
+    for want in [ForceKernel::Entries, ForceKernel::Lanes] {
+        let mut t = tile(&p, k).map_err(err)?;
+        t.sim.set_threads(1);
+        let fm = if fire {
+            Some(
+                t.start_relaxation(1e-4, 10.0, &[], WallPower::Own)
+                    .map_err(err)?,
+            )
+        } else {
+            None
+        };
+        kernels.push(t.sim.model.set_force_kernel(want));
+        copies.push((t, fm, Fire::default()));
+    }
+    let mut rates = vec![Vec::new(); copies.len()];
+    for _ in 0..rounds {
+        for (c, (t, fm, state)) in copies.iter_mut().enumerate() {
+            let start = Instant::now();
+            match fm {
+                Some(fm) => t.sim.relax(fm, state, steps, false).map(|_| ()),
+                None => t.sim.run(steps).map(|_| ()),
+            }
+            .map_err(|e| e.to_string())?;
+            rates[c].push((t.sim.len() as u64 * steps) as f64 / start.elapsed().as_secs_f64());
+        }
+    }
+    let hash = |c: usize| {
+        let s = &copies[c].0.sim;
+        polypack_core::hash::state_hash(&s.positions, &s.velocities, &s.wall)
+    };
+    if hash(0) != hash(1) {
+        return Err(format!(
+            "states differ: {:016x} against {:016x}",
+            hash(0),
+            hash(1)
+        ));
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let m: Vec<f64> = rates.iter_mut().map(median).collect();
+    println!(
+        "{} spheres, {rounds} rounds of {steps} {}: {:?} {:.3e}, {:?} {:.3e} particle-steps/s (medians): {:.2}x; same state {:016x}",
+        copies[0].0.sim.len(),
+        if fire { "FIRE iterations" } else { "steps" },
+        kernels[0],
+        m[0],
+        kernels[1],
+        m[1],
+        m[1] / m[0],
+        hash(0)
+    );
+    Ok(())
+}
