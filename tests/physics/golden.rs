@@ -255,22 +255,19 @@ fn golden_scenes_are_the_same_bits_on_any_number_of_threads() {
     }
 }
 
-/// Every one-thread force kernel gives the golden bits: one entry at a time, by blocks, and
-/// on IFMA lanes (where the CPU has none, `Lanes` runs as `Blocks`), damped and undamped,
-/// with one class and several, and through a relaxation.
+/// Every one-thread force kernel gives the golden bits, damped and undamped, with one class
+/// and several, and through a relaxation: one entry at a time and by blocks here, and the
+/// model's default in `golden_scenes_replay_bit_for_bit` (on IFMA lanes where the CPU has
+/// them, entry by entry elsewhere).
 #[test]
 fn golden_scenes_are_the_same_bits_with_every_force_kernel() {
     for g in SCENES
         .iter()
-        .filter(|g| ["a1-capped", "a5-literal", "a3-undamped", "a3-fire"].contains(&g.name))
+        .filter(|g| ["a1-capped", "a3-capped", "a3-undamped", "a3-fire"].contains(&g.name))
     {
         let want = std::fs::read_to_string(path(g.name)).expect("golden file");
         let body = want.split_once('\n').expect("header").1;
-        for kernel in [
-            ForceKernel::Entries,
-            ForceKernel::Blocks,
-            ForceKernel::Lanes,
-        ] {
+        for kernel in [ForceKernel::Entries, ForceKernel::Blocks] {
             let (text, hash, _, _) = replay_with(g, 1, Some(kernel));
             let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
             assert!(

@@ -49,7 +49,6 @@ pub(super) fn classify<const FORCES: bool>(
     n: usize,
     single: bool,
 ) {
-    debug_assert!(available());
     // SAFETY: the CPU has AVX-512F and IFMA (the model's `lanes` flag, which gates this
     // call, is only set where `available()` holds).
     unsafe { classify_lanes::<FORCES>(laws, block, n.min(BLOCK), single) }

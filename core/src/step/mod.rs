@@ -190,30 +190,21 @@ pub(crate) fn forces_on_one_thread<C: ClassMap>(
         damp,
     };
     let (wall_f, wall_b) = if model.blocked {
-        let (pos, vel, wall) = (&*state.positions, &*state.velocities, &*state.wall);
-        if model.damped() {
-            blocked::forces_blocked::<C, _, true>(
-                model,
-                classes,
-                pos,
-                vel,
-                wall,
-                &ws.neighbors,
-                0..n,
-                &mut sums,
-            )
+        let kernel = if model.damped() {
+            blocked::forces_blocked::<C, SliceSums<'_>, true>
         } else {
-            blocked::forces_blocked::<C, _, false>(
-                model,
-                classes,
-                pos,
-                vel,
-                wall,
-                &ws.neighbors,
-                0..n,
-                &mut sums,
-            )
-        }?
+            blocked::forces_blocked::<C, SliceSums<'_>, false>
+        };
+        kernel(
+            model,
+            classes,
+            state.positions,
+            state.velocities,
+            state.wall,
+            &ws.neighbors,
+            0..n,
+            &mut sums,
+        )?
     } else {
         accumulate_forces(
             model,
