@@ -213,6 +213,8 @@ impl Model {
         let dt = spec.dt.to_bits();
         let c = spec.damping.to_bits();
         let skin = spec.skin.to_bits();
+        // The feature test once per model (cpuid is slow in a virtual machine).
+        let lanes = crate::lanes::available();
         let mut m = Model {
             n_classes: n,
             radius: [0; MAX_CLASSES],
@@ -220,8 +222,8 @@ impl Model {
             cutoff2: [[0; MAX_CLASSES]; MAX_CLASSES],
             pair_law: [[crate::contact_law::PairLaw::default(); MAX_CLASSES]; MAX_CLASSES],
             lane_laws: crate::lanes::LaneLaws::default(),
-            blocked: crate::lanes::available(),
-            lanes: crate::lanes::available(),
+            blocked: lanes,
+            lanes,
             kick: [0; MAX_CLASSES],
             mass: [0; MAX_CLASSES],
             damp_pair: [[0; MAX_CLASSES]; MAX_CLASSES],

@@ -62,7 +62,7 @@ where
         }
         if i == first {
             // A list longer than a block: entry by entry.
-            let mut p = Particle::<DAMPED>::new(model, classes, pos, vel, i);
+            let mut p = Particle::<DAMPED>::new(classes, pos, vel, i);
             for &e in neighbors.neighbors(i) {
                 p.add_entry(model, classes, pos, vel, e, sums)?;
             }
@@ -82,7 +82,7 @@ where
         let mut start = 0;
         for owner in first..i {
             let entries = neighbors.neighbors(owner);
-            let mut p = Particle::<DAMPED>::new(model, classes, pos, vel, owner);
+            let mut p = Particle::<DAMPED>::new(classes, pos, vel, owner);
             let len = entries.len();
             let mut bits = if len == 0 {
                 0

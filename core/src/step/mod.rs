@@ -340,7 +340,7 @@ where
 {
     let mut walls = WallSums::default();
     for i in range {
-        let mut p = Particle::<DAMPED>::new(model, classes, pos, vel, i);
+        let mut p = Particle::<DAMPED>::new(classes, pos, vel, i);
         for &e in neighbors.neighbors(i) {
             p.add_entry(model, classes, pos, vel, e, sums)?;
         }
@@ -372,13 +372,12 @@ pub(crate) struct Particle<const DAMPED: bool> {
 
 impl<const DAMPED: bool> Particle<DAMPED> {
     #[inline(always)]
-    pub(crate) fn new<C, P, V>(model: &Model, classes: &C, pos: &P, vel: &V, i: usize) -> Self
+    pub(crate) fn new<C, P, V>(classes: &C, pos: &P, vel: &V, i: usize) -> Self
     where
         C: ClassMap,
         P: Vectors<crate::units::Length> + ?Sized,
         V: Vectors<Speed> + ?Sized,
     {
-        let _ = model;
         Particle {
             i,
             ci: classes.class_of(i),
