@@ -14,14 +14,15 @@ use crate::neighbor::NeighborList;
 use crate::state::TopWall;
 use crate::sums::ForceSums;
 use crate::units::{Length, Speed};
+use crate::vectors::Vectors;
 
-/// [`super::forces_range`] on plain slices, by blocks.
+/// [`super::forces_range`] by blocks.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn forces_blocked<C, S, const DAMPED: bool>(
+pub(super) fn forces_blocked<C, P, V, S, const DAMPED: bool>(
     model: &Model,
     classes: &C,
-    pos: &[[Length; 3]],
-    vel: &[[Speed; 3]],
+    pos: &P,
+    vel: &V,
     wall: &TopWall,
     neighbors: &NeighborList<'_>,
     range: core::ops::Range<usize>,
@@ -29,6 +30,8 @@ pub(super) fn forces_blocked<C, S, const DAMPED: bool>(
 ) -> Result<(i64, i64), Error>
 where
     C: ClassMap,
+    P: Vectors<Length> + ?Sized,
+    V: Vectors<Speed> + ?Sized,
     S: ForceSums + ?Sized,
 {
     let mut walls = WallSums::default();
@@ -44,11 +47,11 @@ where
             if n + entries.len() > BLOCK {
                 break;
             }
-            let xi = pos[i];
+            let xi = pos.at(i);
             let ci = classes.class_of(i);
             for &e in entries {
                 let j = image::partner(e);
-                let d = listed_separation(&xi, &pos[j], model.image_shift[image::code(e)]);
+                let d = listed_separation(&xi, &pos.at(j), model.image_shift[image::code(e)]);
                 for axis in 0..3 {
                     block.d[axis][n] = d[axis];
                 }

@@ -189,38 +189,20 @@ pub(crate) fn forces_on_one_thread<C: ClassMap>(
         forces: &mut ws.forces[..n],
         damp,
     };
-    let (wall_f, wall_b) = if model.blocked {
-        let kernel = if model.damped() {
-            blocked::forces_blocked::<C, SliceSums<'_>, true>
-        } else {
-            blocked::forces_blocked::<C, SliceSums<'_>, false>
-        };
-        kernel(
-            model,
-            classes,
-            state.positions,
-            state.velocities,
-            state.wall,
-            &ws.neighbors,
-            0..n,
-            &mut sums,
-        )?
-    } else {
-        accumulate_forces(
-            model,
-            classes,
-            state.positions,
-            state.velocities,
-            state.wall,
-            checked,
-            &ws.neighbors,
-            {
-                let mut all = Some(0..n);
-                move || all.take()
-            },
-            &mut sums,
-        )?
-    };
+    let (wall_f, wall_b) = accumulate_forces(
+        model,
+        classes,
+        state.positions,
+        state.velocities,
+        state.wall,
+        checked,
+        &ws.neighbors,
+        {
+            let mut all = Some(0..n);
+            move || all.take()
+        },
+        &mut sums,
+    )?;
     Ok((rebuilt, wall_f, wall_b))
 }
 
@@ -231,6 +213,7 @@ pub(crate) fn forces_on_one_thread<C: ClassMap>(
 /// of ranges, taken in any order by any number of callers with buffers of their own (added
 /// afterwards), gives the same bits. `checked` is the proof that the state is within the
 /// kernel's bounds; on an error the range last handed out holds the particle it names.
+/// Each range goes through the model's [`crate::ForceKernel`] (the same bits whichever).
 /// Returns the contact force on the top wall and its dashpot sum.
 #[allow(clippy::too_many_arguments)]
 pub fn accumulate_forces<C, P, V, S>(
@@ -267,15 +250,15 @@ where
                 provided: n,
             });
         }
-        let (f, b) = if model.damped() {
-            forces_range::<C, P, V, S, true>(
-                model, classes, positions, velocities, wall, neighbors, range, sums,
-            )
-        } else {
-            forces_range::<C, P, V, S, false>(
-                model, classes, positions, velocities, wall, neighbors, range, sums,
-            )
-        }?;
+        let kernel = match (model.blocked, model.damped()) {
+            (true, true) => blocked::forces_blocked::<C, P, V, S, true>,
+            (true, false) => blocked::forces_blocked::<C, P, V, S, false>,
+            (false, true) => forces_range::<C, P, V, S, true>,
+            (false, false) => forces_range::<C, P, V, S, false>,
+        };
+        let (f, b) = kernel(
+            model, classes, positions, velocities, wall, neighbors, range, sums,
+        )?;
         wall_f = wall_f.checked_add(f).ok_or(overflow("wall force", NONE))?;
         wall_b = wall_b
             .checked_add(b)
