@@ -53,7 +53,7 @@ pub struct ModelSpec<'a> {
     pub gravity_kick: crate::units::Speed,
 }
 
-/// How the one-thread force kernel takes its list entries ([`Model::set_force_kernel`]);
+/// How the force kernel takes its list entries ([`Model::set_force_kernel`]);
 /// every way gives the same bits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ForceKernel {
@@ -77,7 +77,7 @@ pub struct Model {
     pub(crate) pair_law: [[crate::contact_law::PairLaw; MAX_CLASSES]; MAX_CLASSES],
     /// The same for the force kernel's lanes, by `ci · MAX_CLASSES + cj`.
     pub(crate) lane_laws: crate::lanes::LaneLaws,
-    /// Whether the one-thread force kernel takes list entries by blocks ...
+    /// Whether the force kernel takes list entries by blocks ...
     pub(crate) blocked: bool,
     /// ... and classifies them on IFMA lanes (only where the CPU has them).
     pub(crate) lanes: bool,
@@ -435,7 +435,7 @@ impl Model {
         Ratio::from_bits(self.dt)
     }
 
-    /// How the one-thread force kernel takes its list entries.
+    /// How the force kernel takes its list entries.
     pub fn force_kernel(&self) -> ForceKernel {
         match (self.blocked, self.lanes) {
             (false, _) => ForceKernel::Entries,
@@ -444,7 +444,7 @@ impl Model {
         }
     }
 
-    /// Sets how the one-thread force kernel takes its list entries (the bits are the same
+    /// Sets how the force kernel takes its list entries (the bits are the same
     /// every way) and returns the way set: [`ForceKernel::Lanes`] on a CPU without them
     /// gives [`ForceKernel::Blocks`].
     pub fn set_force_kernel(&mut self, kernel: ForceKernel) -> ForceKernel {

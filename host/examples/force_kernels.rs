@@ -1,7 +1,8 @@
-//! The one-thread force kernels side by side in one process: `cargo run --release -p
-//! polypack-host --example force_kernels -- results/quick/alpha-1 3 40 20 [fire]` (packing
-//! directory, tiling factor per side, rounds, steps per round, and optionally `fire`: FIRE
-//! iterations of the relaxation's model instead of dynamic steps).
+//! The force kernels side by side in one process: `cargo run --release -p
+//! polypack-host --example force_kernels -- results/quick/alpha-1 3 40 20 [fire] [threads=T]`
+//! (packing directory, tiling factor per side, rounds, steps per round, and optionally
+//! `fire`: FIRE iterations of the relaxation's model instead of dynamic steps; `threads=T`:
+//! each copy stepped on T threads, default 1).
 //!
 //! Two copies of the tiled packing step in alternation, one per kernel ([`ForceKernel`]):
 //! `entries` against `lanes` (or `blocks` where the CPU has no IFMA lanes). Both copies take
@@ -16,20 +17,27 @@ use std::time::Instant;
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let (dir, k, rounds, steps, fire) = match args.as_slice() {
-        [d, k, r, s] => (d, k, r, s, false),
-        [d, k, r, s, f] if f == "fire" => (d, k, r, s, true),
-        _ => return Err("usage: force_kernels DIR TILE ROUNDS STEPS [fire]".into()),
+    let usage = || "usage: force_kernels DIR TILE ROUNDS STEPS [fire] [threads=T]".to_string();
+    let [dir, k, rounds, steps, options @ ..] = args.as_slice() else {
+        return Err(usage());
     };
     let parse = |s: &str| s.parse::<usize>().map_err(|e| format!("{s}: {e}"));
     let (k, rounds, steps) = (parse(k)?, parse(rounds)?, parse(steps)? as u64);
+    let (mut fire, mut threads) = (false, 1);
+    for o in options {
+        match o.strip_prefix("threads=") {
+            Some(t) => threads = parse(t)?,
+            None if o == "fire" => fire = true,
+            None => return Err(usage()),
+        }
+    }
     let (_, p) = load_packing(std::path::Path::new(dir)).map_err(|e| e.to_string())?;
     let err = |e: polypack_core::Error| e.to_string();
     let mut copies = Vec::new();
     let mut kernels = Vec::new();
     for want in [ForceKernel::Entries, ForceKernel::Lanes] {
         let mut t = tile(&p, k).map_err(err)?;
-        t.sim.set_threads(1);
+        t.sim.set_threads(threads);
         let fm = if fire {
             Some(
                 t.start_relaxation(1e-4, 10.0, &[], WallPower::Own)

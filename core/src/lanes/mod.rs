@@ -1,7 +1,7 @@
 //! The force kernel's contact test and overlap series for eight list entries at once, on
 //! AVX-512 IFMA lanes where the CPU has them, with the same bits as the one-entry path.
 //!
-//! The one-thread force kernel ([`crate::step`]) takes a particle block's list entries in
+//! The force kernel ([`crate::step`]) takes a particle block's list entries in
 //! three passes: their separations (scalar: a load of each partner), then here, eight at a
 //! time, the squared distance, the contact and overlap tests and the series of
 //! [`crate::contact_law`] (all exact integer arithmetic on 52-bit limbs), then the forces,
@@ -76,6 +76,8 @@ const LOW: u128 = (1 << LIMB) - 1;
 pub(crate) struct Block {
     /// Separations `x_j − x_i` (raw Length), by axis.
     pub(crate) d: [[i64; BLOCK]; 3],
+    /// The partner's velocity (raw Speed), by axis: damped kernels only.
+    pub(crate) v: [[i64; BLOCK]; 3],
     /// The partner's index.
     pub(crate) j: [u32; BLOCK],
     /// Class pair index `ci · MAX_CLASSES + cj`.
@@ -95,6 +97,7 @@ impl Default for Block {
     fn default() -> Self {
         Block {
             d: [[0; BLOCK]; 3],
+            v: [[0; BLOCK]; 3],
             j: [0; BLOCK],
             pair: [0; BLOCK],
             q: [0; BLOCK],

@@ -55,6 +55,15 @@ where
                 for axis in 0..3 {
                     block.d[axis][n] = d[axis];
                 }
+                if DAMPED {
+                    // Loaded here, with the positions, rather than in the forces' pass:
+                    // the loads of a block's partners overlap, and the dashpot finds the
+                    // velocity in the block.
+                    let vj = vel.at(j);
+                    for axis in 0..3 {
+                        block.v[axis][n] = vj[axis].to_bits();
+                    }
+                }
                 block.j[n] = j as u32;
                 if !single {
                     block.pair[n] = (ci * MAX_CLASSES + classes.class_of(j)) as u32;
@@ -102,12 +111,13 @@ where
                 } else if block.contact >> k & 1 != 0 {
                     let j = block.j[k] as usize;
                     let d = [block.d[0][k], block.d[1][k], block.d[2][k]];
+                    let vj = [block.v[0][k], block.v[1][k], block.v[2][k]];
                     let cj = if single {
                         0
                     } else {
                         block.pair[k] as usize % MAX_CLASSES
                     };
-                    p.add_contact(model, vel, j, cj, &d, block.q[k], sums)?;
+                    p.add_contact(model, vj, j, cj, &d, block.q[k], sums)?;
                 } else {
                     p.add_entry(model, classes, pos, vel, entries[t], sums)?;
                 }

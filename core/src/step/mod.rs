@@ -408,17 +408,22 @@ impl<const DAMPED: bool> Particle<DAMPED> {
             });
         }
         let q = model.pair_law[self.ci][cj].q(r2);
-        self.add_contact(model, vel, j, cj, &d, q, sums)
+        let vj = if DAMPED {
+            vel.at(j).map(|v| v.to_bits())
+        } else {
+            [0; 3]
+        };
+        self.add_contact(model, vj, j, cj, &d, q, sums)
     }
 
-    /// Adds the force of a contact with `j` (class `cj`) at separation `d` and overlap `q`
-    /// (Q.64, [`contact_law`]).
+    /// Adds the force of a contact with `j` (class `cj`, velocity `vj` raw, read only when
+    /// damped) at separation `d` and overlap `q` (Q.64, [`contact_law`]).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub(crate) fn add_contact<V, S>(
+    pub(crate) fn add_contact<S>(
         &mut self,
         model: &Model,
-        vel: &V,
+        vj: [i64; 3],
         j: usize,
         cj: usize,
         d: &[i64; 3],
@@ -426,19 +431,17 @@ impl<const DAMPED: bool> Particle<DAMPED> {
         sums: &mut S,
     ) -> Result<(), Error>
     where
-        V: Vectors<Speed> + ?Sized,
         S: ForceSums + ?Sized,
     {
         let i = self.i;
         let mut g = q as i128;
         if DAMPED {
             let law = &model.pair_law[self.ci][cj];
-            let vj = vel.at(j);
             // |v| <= speed limit < 2^61, so differences fit an i64 and each product is a
             // single 64x64 multiply.
             let mut dot = 0i128;
             for k in 0..3 {
-                dot += (vj[k].to_bits() - self.vi[k]) as i128 * d[k] as i128;
+                dot += (vj[k] - self.vi[k]) as i128 * d[k] as i128;
             }
             let dot = i64::try_from(dot >> LENGTH_FRAC).map_err(|_| overflow("normal speed", i))?;
             g -= law.dashpot(dot, q).ok_or(overflow("dashpot force", i))?;
