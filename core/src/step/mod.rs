@@ -488,18 +488,12 @@ impl<const DAMPED: bool> Particle<DAMPED> {
         let z = self.xi[2].to_bits();
         let delta = ri - z;
         if delta > 0 {
-            if delta > ri {
-                return Err(Error::ExcessiveOverlap {
-                    i,
-                    with: Body::BottomWall,
-                });
-            }
-            let mut f = (delta as i128) << ELASTIC_SHIFT;
-            if DAMPED {
-                f -= mul_round(model.coef_bottom[ci], vi[2], DASHPOT_SHIFT);
-            }
-            if f > 0 {
-                let f = i64::try_from(f).map_err(|_| overflow("wall force", i))?;
+            let dashpot = if DAMPED {
+                -mul_round(model.coef_bottom[ci], vi[2], DASHPOT_SHIFT)
+            } else {
+                0
+            };
+            if let Some(f) = wall_push(i, ri, delta, dashpot, Body::BottomWall)? {
                 self.fi[2] = self.fi[2].checked_add(f).ok_or(overflow("force sum", i))?;
                 if DAMPED {
                     self.bi += model.damp_bottom[ci];
@@ -509,18 +503,12 @@ impl<const DAMPED: bool> Particle<DAMPED> {
         // Top wall.
         let delta = z + ri - wall.z.to_bits();
         if delta > 0 {
-            if delta > ri {
-                return Err(Error::ExcessiveOverlap {
-                    i,
-                    with: Body::TopWall,
-                });
-            }
-            let mut f = (delta as i128) << ELASTIC_SHIFT;
-            if DAMPED {
-                f += mul_round(model.coef_top[ci], vi[2] - wall.vz.to_bits(), DASHPOT_SHIFT);
-            }
-            if f > 0 {
-                let f = i64::try_from(f).map_err(|_| overflow("wall force", i))?;
+            let dashpot = if DAMPED {
+                mul_round(model.coef_top[ci], vi[2] - wall.vz.to_bits(), DASHPOT_SHIFT)
+            } else {
+                0
+            };
+            if let Some(f) = wall_push(i, ri, delta, dashpot, Body::TopWall)? {
                 self.fi[2] = self.fi[2].checked_sub(f).ok_or(overflow("force sum", i))?;
                 add(&mut walls.force, f, NONE)?;
                 if DAMPED {
@@ -535,6 +523,29 @@ impl<const DAMPED: bool> Particle<DAMPED> {
         }
         Ok(())
     }
+}
+
+/// A wall's push on particle `i` (radius `ri`) at overlap `delta > 0` (raw Length), its
+/// dashpot term `dashpot` (raw Force) added: `None` when the dashpot pulls harder than the
+/// spring pushes, so that the contact carries no force. Refuses an overlap past the radius.
+#[inline(always)]
+fn wall_push(
+    i: usize,
+    ri: i64,
+    delta: i64,
+    dashpot: i128,
+    wall: Body,
+) -> Result<Option<i64>, Error> {
+    if delta > ri {
+        return Err(Error::ExcessiveOverlap { i, with: wall });
+    }
+    let f = ((delta as i128) << ELASTIC_SHIFT) + dashpot;
+    if f <= 0 {
+        return Ok(None);
+    }
+    i64::try_from(f)
+        .map(Some)
+        .map_err(|_| overflow("wall force", i))
 }
 
 /// `dv / (1 + b)` with `b` the raw Q32.32 dashpot sum, rounded to nearest.
