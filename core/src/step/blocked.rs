@@ -16,6 +16,12 @@ use crate::sums::ForceSums;
 use crate::units::{Length, Speed};
 use crate::vectors::Vectors;
 
+/// Particles from which the first pass also reads each partner's sums, ahead of the forces'
+/// pass that adds to them: in a system this large a partner's sums are mostly out of the
+/// cache, and the reads overlap; in a smaller one the extra reads only cost
+/// (`docs/performance.md`).
+const TOUCH_FROM: usize = 1 << 16;
+
 /// [`super::forces_range`] by blocks.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn forces_blocked<C, P, V, S, const DAMPED: bool>(
@@ -37,6 +43,7 @@ where
     let mut walls = WallSums::default();
     let mut block = Block::default();
     let single = model.n_classes == 1;
+    let touch = pos.count() >= TOUCH_FROM;
     let mut i = range.start;
     while i < range.end {
         // Whole particles' entries, as many as the block holds.
@@ -65,6 +72,9 @@ where
                     }
                 }
                 block.j[n] = j as u32;
+                if touch {
+                    sums.touch(j);
+                }
                 if !single {
                     block.pair[n] = (ci * MAX_CLASSES + classes.class_of(j)) as u32;
                 }

@@ -117,6 +117,16 @@ impl ForceSums for Adder<'_> {
         Ok(())
     }
     #[inline(always)]
+    fn touch(&self, i: usize) {
+        // `black_box` keeps the loads, whose values nothing uses.
+        if let Some(f) = self.0.forces.get(i) {
+            std::hint::black_box(f[0].load(Ordering::Relaxed));
+        }
+        if let Some(b) = self.0.damp.get(i) {
+            std::hint::black_box(b.load(Ordering::Relaxed));
+        }
+    }
+    #[inline(always)]
     fn add_damp(&mut self, i: usize, b: i64) -> Result<(), Error> {
         let c = &self.0.damp[i];
         c.store(
