@@ -19,8 +19,8 @@ pub trait ForceSums {
     fn add_force(&mut self, i: usize, f: [i64; 3]) -> Result<(), Error>;
     /// Adds `b` to the dashpot sum of particle `i`; on overflow, an error naming `i`.
     fn add_damp(&mut self, i: usize, b: i64) -> Result<(), Error>;
-    /// Reads particle `i`'s sums ahead of additions to them, so that their cache lines are
-    /// on their way while the kernel does other work (a hint: the sums do not change).
+    /// Prefetches particle `i`'s sums ahead of additions to them, so that their cache lines
+    /// are on their way while the kernel does other work (a hint: the sums do not change).
     #[inline(always)]
     fn touch(&self, i: usize) {
         let _ = i;
@@ -69,12 +69,11 @@ impl ForceSums for SliceSums<'_> {
     }
     #[inline(always)]
     fn touch(&self, i: usize) {
-        // `black_box` keeps the loads, whose values nothing uses.
         if let Some(f) = self.forces.get(i) {
-            core::hint::black_box(f[0]);
+            crate::lanes::prefetch(f.as_ptr());
         }
         if let Some(b) = self.damp.get(i) {
-            core::hint::black_box(*b);
+            crate::lanes::prefetch(b);
         }
     }
 }

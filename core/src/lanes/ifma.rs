@@ -1,7 +1,7 @@
 //! The lanes on AVX-512F and IFMA (`vpmadd52luq`, `vpmadd52huq`: 52 × 52-bit products, low
-//! and high halves). The only `unsafe` code of the crate: the feature test's `xgetbv`, the
-//! call into the `target_feature` function, and its loads, gathers and stores, each on
-//! memory of a reference it is given.
+//! and high halves), and the blocked kernel's prefetch hint. The only `unsafe` code of the
+//! crate: the feature test's `xgetbv`, the call into the `target_feature` function, its
+//! loads, gathers and stores, each on memory of a reference it is given, and `prefetcht0`.
 #![allow(unsafe_code)]
 
 use super::{Block, LaneLaws, BLOCK, LANES, NO_LANE};
@@ -28,6 +28,14 @@ pub(super) fn available() -> bool {
     // SAFETY: OSXSAVE (leaf 1, ECX bit 27) is set, so XGETBV may be executed.
     let xcr0 = unsafe { xcr0() };
     xcr0 & 0xe6 == 0xe6
+}
+
+/// `prefetcht0` of the line at `p`.
+#[inline(always)]
+pub(super) fn prefetch(p: *const i8) {
+    // SAFETY: `prefetcht0` is SSE, which every x86-64 CPU has; it is a hint that reads
+    // nothing the program sees and does not fault, whatever the address.
+    unsafe { _mm_prefetch::<_MM_HINT_T0>(p) }
 }
 
 /// `XCR0`.

@@ -121,6 +121,18 @@ pub(crate) fn available() -> bool {
     }
 }
 
+/// Asks the CPU to bring the cache line at `p` toward its core (a hint: nothing is read,
+/// nothing waits for the line, and no address faults); nothing on other targets. The blocked
+/// kernel's first pass uses it for each partner's sums in a large system
+/// ([`crate::ForceSums::touch`]).
+#[inline(always)]
+pub fn prefetch<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    ifma::prefetch(p.cast());
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
 /// Classifies the first `n` entries of `block` (see [`Block`]) on the lanes when `lanes`
 /// (only ever set where [`available`]), else entry by entry; `single`: every entry's pair
 /// is index 0; `FORCES`: with the elastic force vectors.

@@ -16,10 +16,9 @@ use crate::sums::ForceSums;
 use crate::units::{Length, Speed};
 use crate::vectors::Vectors;
 
-/// Particles from which the first pass also reads each partner's sums, ahead of the forces'
-/// pass that adds to them: in a system this large a partner's sums are mostly out of the
-/// cache, and the reads overlap; in a smaller one the extra reads only cost
-/// (`docs/performance.md`).
+/// Particles from which the first pass also prefetches each partner's sums, ahead of the
+/// forces' pass that adds to them: in a system this large a partner's sums are mostly out
+/// of the cache; in a smaller one the hints gain nothing measurable (`docs/performance.md`).
 const TOUCH_FROM: usize = 1 << 16;
 
 /// [`super::forces_range`] by blocks.

@@ -118,12 +118,11 @@ impl ForceSums for Adder<'_> {
     }
     #[inline(always)]
     fn touch(&self, i: usize) {
-        // `black_box` keeps the loads, whose values nothing uses.
         if let Some(f) = self.0.forces.get(i) {
-            std::hint::black_box(f[0].load(Ordering::Relaxed));
+            polypack_core::prefetch(f.as_ptr());
         }
         if let Some(b) = self.0.damp.get(i) {
-            std::hint::black_box(b.load(Ordering::Relaxed));
+            polypack_core::prefetch(b);
         }
     }
     #[inline(always)]
