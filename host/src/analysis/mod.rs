@@ -5,7 +5,7 @@
 pub(crate) mod comparison;
 pub(crate) mod convergence;
 pub mod outputs;
-pub(crate) mod profiles;
+pub mod profiles;
 pub(crate) mod seed_stats;
 pub(crate) mod snapshots;
 pub mod structure;
