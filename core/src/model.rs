@@ -115,6 +115,9 @@ pub struct Model {
     pub(crate) skin: i64,
     /// `(skin / 2)^2`, raw, twice the Length fraction.
     pub(crate) half_skin2: u128,
+    /// The largest per-axis displacement `t` with `3 t² ≤ (skin / 2)²`: a particle moved no
+    /// further along each axis has not left its half skin (the drift lanes' quick test).
+    pub(crate) axis_half_skin: u64,
     /// Largest speed component the step resolves, raw Q.48.
     pub(crate) speed_limit: i64,
     pub(crate) wall_load: i64,
@@ -244,6 +247,7 @@ impl Model {
             image_shift: [[0; 2]; crate::image::IMAGES],
             skin,
             half_skin2: 0,
+            axis_half_skin: 0,
             speed_limit: 0,
             wall_load: spec.wall_load.to_bits(),
             wall_speed_cap: spec.wall_speed_cap.to_bits(),
@@ -255,6 +259,7 @@ impl Model {
         };
         let half = (skin / 2) as i128;
         m.half_skin2 = (half * half) as u128;
+        m.axis_half_skin = u64::try_from((m.half_skin2 / 3).isqrt()).unwrap_or(u64::MAX);
 
         // Per contact type: coefficient c (capped at the damping ratio if asked) and the
         // dashpot term c dt / m_eff = c dt (1/m_i + 1/m_j) of the implicit update.

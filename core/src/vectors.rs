@@ -16,6 +16,11 @@ pub trait VectorsMut<T>: Vectors<T> {
     /// Sets the vector of particle `i`; panics when `i` is out of range, as slice indexing
     /// does.
     fn set(&mut self, i: usize, v: [T; 3]);
+
+    /// The vectors as one slice, where they are one (the drift's lanes take whole slices).
+    fn as_slice_mut(&mut self) -> Option<&mut [[T; 3]]> {
+        None
+    }
 }
 
 impl<T: Copy> Vectors<T> for [[T; 3]] {
@@ -33,5 +38,9 @@ impl<T: Copy> VectorsMut<T> for [[T; 3]] {
     #[inline(always)]
     fn set(&mut self, i: usize, v: [T; 3]) {
         self[i] = v;
+    }
+    #[inline(always)]
+    fn as_slice_mut(&mut self) -> Option<&mut [[T; 3]]> {
+        Some(self)
     }
 }

@@ -1,11 +1,14 @@
 //! The lanes on AVX-512F and IFMA (`vpmadd52luq`, `vpmadd52huq`: 52 × 52-bit products, low
-//! and high halves), and the blocked kernel's prefetch hint. The only `unsafe` code of the
-//! crate: the feature test's `xgetbv`, the call into the `target_feature` function, its
-//! loads, gathers and stores, each on memory of a reference it is given, and `prefetcht0`.
+//! and high halves): the force kernel's contact tests and the drift; and the blocked
+//! kernel's prefetch hint. The only `unsafe` code of the crate: the feature test's `xgetbv`,
+//! the calls into the `target_feature` functions, their loads, gathers and stores, each on
+//! memory of a reference it is given, and `prefetcht0`.
 #![allow(unsafe_code)]
 
-use super::{Block, LaneLaws, BLOCK, LANES, NO_LANE};
+use super::{Block, Drift, LaneLaws, BLOCK, DRIFT_GROUP, LANES, NO_LANE};
 use crate::contact_law::{LIMB, SERIES, SERIES_RANGE};
+use crate::pair::norm2;
+use crate::units::{Length, Speed};
 use core::arch::x86_64::*;
 
 /// AVX-512F and IFMA by `cpuid`, and the ZMM and mask state enabled by the operating system
@@ -220,4 +223,123 @@ fn classify_lanes<const FORCES: bool>(laws: &LaneLaws, block: &mut Block, n: usi
     };
     block.contact = contacts & valid;
     block.scalar = scalars & valid;
+}
+
+/// [`super::drift`]: `available()` must hold (the model's `lanes` flag, which gates the call,
+/// is only set where it does).
+#[inline]
+pub(super) fn drift<const BACK: bool>(
+    d: &Drift,
+    first: usize,
+    new_v: &[[i64; 3]],
+    velocities: &mut [[Speed; 3]],
+    positions: &mut [[Length; 3]],
+    reference: &[[Length; 3]],
+) -> (usize, bool) {
+    let n = new_v
+        .len()
+        .min(velocities.len())
+        .min(positions.len())
+        .min(reference.len());
+    // SAFETY: the CPU has AVX-512F and IFMA (see above).
+    unsafe { drift_lanes::<BACK>(d, first, n, new_v, velocities, positions, reference) }
+}
+
+/// `round(a · m / 2^S)` of a signed `a` as `|a|` and its sign mask, to nearest with ties
+/// towards +∞ (the scalar `mul_round`), for `|a|, m < 2^52` and `S ≤ 52`, modulo 2^64 as
+/// the scalar's `as i64`: `(|a| m + 2^(S−1)) >> S`, and for a negative `a`, minus
+/// `(|a| m + 2^(S−1) − 1) >> S`.
+#[target_feature(enable = "avx512f,avx512ifma")]
+fn round_product<const S: u32>(abs: __m512i, negative: __mmask8, m: __m512i) -> __m512i {
+    let zero = _mm512_setzero_si512();
+    let lo = _mm512_madd52lo_epu64(zero, abs, m);
+    let hi = _mm512_madd52hi_epu64(zero, abs, m);
+    let half = _mm512_set1_epi64(1 << (S - 1));
+    let half = _mm512_mask_sub_epi64(half, negative, half, _mm512_set1_epi64(1));
+    let lo = _mm512_add_epi64(lo, half);
+    let hi = _mm512_add_epi64(hi, _mm512_srli_epi64::<52>(lo));
+    let lo = _mm512_and_si512(lo, _mm512_set1_epi64(((1u64 << 52) - 1) as i64));
+    // floor((hi · 2^52 + lo) / 2^S) with lo < 2^52.
+    let r = _mm512_add_epi64(
+        _mm512_sllv_epi64(hi, _mm512_set1_epi64(52 - S as i64)),
+        _mm512_srlv_epi64(lo, _mm512_set1_epi64(S as i64)),
+    );
+    _mm512_mask_sub_epi64(r, negative, zero, r)
+}
+
+#[allow(clippy::too_many_arguments)]
+#[target_feature(enable = "avx512f,avx512ifma")]
+fn drift_lanes<const BACK: bool>(
+    d: &Drift,
+    first: usize,
+    n: usize,
+    new_v: &[[i64; 3]],
+    velocities: &mut [[Speed; 3]],
+    positions: &mut [[Length; 3]],
+    reference: &[[Length; 3]],
+) -> (usize, bool) {
+    const SHIFT: u32 = crate::step::DRIFT_SHIFT;
+    let limb = _mm512_set1_epi64(1 << 52);
+    let dt = _mm512_set1_epi64(d.dt);
+    let back = _mm512_set1_epi64(d.back);
+    let axis = _mm512_set1_epi64(d.axis_half_skin as i64);
+    let mut moved = false;
+    let mut k = first;
+    while k + DRIFT_GROUP <= n {
+        // Three vectors of eight coordinates each: particles k..k + 8, x y z interleaved.
+        let at = |p: *const i64, r: usize| {
+            // SAFETY: the caller's slices hold particles k..k + 8, whose 24 coordinates
+            // (Speed, Length and i64 are all 8-byte, `Speed` and `Length` transparent over
+            // i64) start at `p`; vector `r < 3` reads eight of them (unaligned).
+            unsafe { _mm512_loadu_si512(p.add(8 * r).cast()) }
+        };
+        let nv_at = new_v[k..k + DRIFT_GROUP].as_ptr().cast::<i64>();
+        let old_at = velocities[k..k + DRIFT_GROUP].as_ptr().cast::<i64>();
+        let nv = [at(nv_at, 0), at(nv_at, 1), at(nv_at, 2)];
+        let old = [at(old_at, 0), at(old_at, 1), at(old_at, 2)];
+        let (mut nv_abs, mut old_abs) = ([_mm512_setzero_si512(); 3], [_mm512_setzero_si512(); 3]);
+        let mut wide = 0;
+        for r in 0..3 {
+            nv_abs[r] = _mm512_abs_epi64(nv[r]);
+            old_abs[r] = _mm512_abs_epi64(old[r]);
+            wide |= _mm512_cmpge_epu64_mask(nv_abs[r], limb);
+            if BACK {
+                wide |= _mm512_cmpge_epu64_mask(old_abs[r], limb);
+            }
+        }
+        if wide != 0 {
+            // A speed of 2^52 or more: the caller's scalar loop takes this group.
+            break;
+        }
+        let x_at = positions[k..k + DRIFT_GROUP].as_mut_ptr().cast::<i64>();
+        let v_at = velocities[k..k + DRIFT_GROUP].as_mut_ptr().cast::<i64>();
+        let ref_at = reference[k..k + DRIFT_GROUP].as_ptr().cast::<i64>();
+        let mut far = 0;
+        for r in 0..3 {
+            let mut x = at(x_at, r);
+            if BACK {
+                let neg = _mm512_cmplt_epi64_mask(old[r], _mm512_setzero_si512());
+                x = _mm512_sub_epi64(x, round_product::<{ SHIFT + 1 }>(old_abs[r], neg, back));
+            }
+            let neg = _mm512_cmplt_epi64_mask(nv[r], _mm512_setzero_si512());
+            x = _mm512_add_epi64(x, round_product::<SHIFT>(nv_abs[r], neg, dt));
+            // SAFETY: as the loads: eight of the group's coordinates, written (unaligned).
+            unsafe {
+                _mm512_storeu_si512(x_at.add(8 * r).cast(), x);
+                _mm512_storeu_si512(v_at.add(8 * r).cast(), nv[r]);
+            }
+            let moved_by = _mm512_abs_epi64(_mm512_sub_epi64(x, at(ref_at, r)));
+            far |= _mm512_cmpgt_epu64_mask(moved_by, axis);
+        }
+        if far != 0 {
+            // Some coordinate moved past the per-axis bound: the exact test for the group.
+            for j in k..k + DRIFT_GROUP {
+                let (x, r) = (positions[j], reference[j]);
+                let sep = core::array::from_fn(|a| x[a].to_bits() - r[a].to_bits());
+                moved |= norm2(&sep) > d.half_skin2;
+            }
+        }
+        k += DRIFT_GROUP;
+    }
+    (k, moved)
 }

@@ -1,5 +1,6 @@
-//! The force kernel's contact test and overlap series for eight list entries at once, on
-//! AVX-512 IFMA lanes where the CPU has them, with the same bits as the one-entry path.
+//! The force kernel's contact test and overlap series for eight list entries at once, and
+//! the drift of eight particles at once, on AVX-512 IFMA lanes where the CPU has them, with
+//! the same bits as the scalar paths.
 //!
 //! The force kernel ([`crate::step`]) takes a particle block's list entries in
 //! three passes: their separations (scalar: a load of each partner), then here, eight at a
@@ -131,6 +132,41 @@ pub fn prefetch<T>(p: *const T) {
     ifma::prefetch(p.cast());
     #[cfg(not(target_arch = "x86_64"))]
     let _ = p;
+}
+
+/// Particles of a drift group on the lanes: 24 coordinates, three vectors.
+pub(crate) const DRIFT_GROUP: usize = 8;
+
+/// A drift's constants, raw: the time step and the half step back's (both below 2^52), half
+/// the skin squared and [`crate::Model`]'s per-axis bound of it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Drift {
+    /// `dt` (Q32.32).
+    pub(crate) dt: i64,
+    /// The half step back's `dt` (Q32.32; unused without the step back).
+    pub(crate) back: i64,
+    /// `(skin / 2)²`.
+    pub(crate) half_skin2: u128,
+    /// The largest per-axis displacement that cannot leave the half skin.
+    pub(crate) axis_half_skin: u64,
+}
+
+/// Moves whole groups of [`DRIFT_GROUP`] particles from `first` on the lanes, each as the
+/// drift's scalar loop does (back by `old · back / 2^(s+1)` when `BACK`, then on by
+/// `new · dt / 2^s`, both rounded to nearest; the new velocity committed), while every speed
+/// of a group is below 2^52; returns the first particle not moved and whether one moved went
+/// more than half the skin from its reference. Only called where [`available`] holds.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn drift<const BACK: bool>(
+    d: &Drift,
+    first: usize,
+    new_v: &[[i64; 3]],
+    velocities: &mut [[crate::units::Speed; 3]],
+    positions: &mut [[crate::units::Length; 3]],
+    reference: &[[crate::units::Length; 3]],
+) -> (usize, bool) {
+    ifma::drift::<BACK>(d, first, new_v, velocities, positions, reference)
 }
 
 /// Classifies the first `n` entries of `block` (see [`Block`]) on the lanes when `lanes`

@@ -742,7 +742,65 @@ where
         .min(positions.count())
         .min(reference.len());
     let mut moved = false;
-    for (k, (nv, r)) in new_v[..n].iter().zip(&reference[..n]).enumerate() {
+    let mut k = 0;
+    #[cfg(target_arch = "x86_64")]
+    if model.lanes && (0..1 << 52).contains(&dt) && (0..1 << 52).contains(&back) {
+        if let (Some(vs), Some(ps)) = (velocities.as_slice_mut(), positions.as_slice_mut()) {
+            let d = crate::lanes::Drift {
+                dt,
+                back,
+                half_skin2: model.half_skin2,
+                axis_half_skin: model.axis_half_skin,
+            };
+            let (new_v, vs, ps, reference) =
+                (&new_v[..n], &mut vs[..n], &mut ps[..n], &reference[..n]);
+            while k + crate::lanes::DRIFT_GROUP <= n {
+                let (next, m) = crate::lanes::drift::<BACK>(&d, k, new_v, vs, ps, reference);
+                moved |= m;
+                k = next;
+                if k + crate::lanes::DRIFT_GROUP <= n {
+                    // A group the lanes left (a speed of 2^52 or more).
+                    let group = k..k + crate::lanes::DRIFT_GROUP;
+                    moved |=
+                        move_each::<_, _, BACK>(model, dt, back, group, new_v, vs, ps, reference);
+                    k += crate::lanes::DRIFT_GROUP;
+                }
+            }
+        }
+    }
+    moved
+        | move_each::<V, P, BACK>(
+            model,
+            dt,
+            back,
+            k..n,
+            new_v,
+            velocities,
+            positions,
+            reference,
+        )
+}
+
+/// [`move_particles`] for the particles of `range`, one by one.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn move_each<V, P, const BACK: bool>(
+    model: &Model,
+    dt: i64,
+    back: i64,
+    range: core::ops::Range<usize>,
+    new_v: &[[i64; 3]],
+    velocities: &mut V,
+    positions: &mut P,
+    reference: &[[crate::units::Length; 3]],
+) -> bool
+where
+    V: VectorsMut<Speed> + ?Sized,
+    P: VectorsMut<crate::units::Length> + ?Sized,
+{
+    let mut moved = false;
+    for k in range {
+        let (nv, r) = (&new_v[k], &reference[k]);
         let old = if BACK {
             velocities.at(k)
         } else {
@@ -804,5 +862,144 @@ mod tests {
             damp_divide([1 << 40, -(1 << 40), 3], 1 << RATIO_FRAC),
             [1 << 39, -(1 << 39), 2]
         );
+    }
+
+    /// The drift's lanes move every group as the scalar loop does (positions, velocities and
+    /// the half-skin verdict), with and without the half step back, for speeds of both signs
+    /// over many decades, at rounding ties, past the per-axis bound and near the skin, and
+    /// leave a group with a speed of 2^52 or more to the scalar loop.
+    #[test]
+    fn the_drift_lanes_move_as_the_scalar_loop() {
+        use crate::units::{Length, Ratio};
+        use std::vec::Vec;
+        let radii = [Length::from_num(0.5)];
+        let masses = [Ratio::ONE];
+        let model = Model::new(&crate::ModelSpec {
+            radii: &radii,
+            masses: &masses,
+            box_x: Length::from_num(20),
+            box_y: Length::from_num(20),
+            damping: Ratio::ZERO,
+            damping_ratio_cap: Ratio::ZERO,
+            drag: Ratio::ZERO,
+            dt: Ratio::from_num(0.05),
+            skin: Length::from_num(0.2),
+            wall_mass: Ratio::from_num(1000),
+            wall_load: crate::units::Force::from_num(0.01),
+            wall_speed_cap: Speed::ZERO,
+            gravity_kick: Speed::ZERO,
+        })
+        .expect("a valid model");
+        if !model.lanes {
+            return; // No IFMA here: the scalar loop is the only path.
+        }
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let n = 203;
+        let (mut agreed, mut near, mut declined) = (0, 0, 0);
+        for round in 0..400 {
+            let bits = (next() % 53) as u32;
+            let bits = if round % 2 == 0 { bits.min(30) } else { bits };
+            let speed = |r: u64| -> i64 {
+                let m = (r >> 12) >> (64 - 12 - bits.max(1));
+                let m = match (r % 13, round % 4) {
+                    (0, 1) => (1 << 52) - 1,
+                    (1, 1) if round % 3 == 0 => 1 << 52,
+                    _ => m as i64,
+                };
+                if r & (1 << 11) == 0 {
+                    m
+                } else {
+                    -m
+                }
+            };
+            let new_v: Vec<[i64; 3]> = (0..n).map(|_| [0; 3].map(|_| speed(next()))).collect();
+            let old: Vec<[Speed; 3]> = (0..n)
+                .map(|_| [0; 3].map(|_| Speed::from_bits(speed(next()))))
+                .collect();
+            // dt and the step back at ties of the rounding too (a power of two times a speed).
+            let dt = match round % 3 {
+                0 => 1 << 32,
+                1 => (next() >> 24) as i64,
+                _ => (next() >> 36) as i64,
+            };
+            let back = (next() >> (26 + round % 16)) as i64;
+            let reference: Vec<[Length; 3]> = (0..n)
+                .map(|_| [0; 3].map(|_| Length::from_bits((next() >> 4) as i64 - (1 << 59))))
+                .collect();
+            // Positions near their reference (the half skin is 2^36.7 here), by round from
+            // well inside it to past it.
+            let spread = 1i64 << (next() % 38);
+            let positions: Vec<[Length; 3]> = reference
+                .iter()
+                .map(|r| r.map(|x| Length::from_bits(x.to_bits() + (next() as i64 % spread))))
+                .collect();
+            for back_step in [false, true] {
+                let (mut v1, mut x1) = (old.clone(), positions.clone());
+                let (mut v2, mut x2) = (old.clone(), positions.clone());
+                let (m1, m2) = if back_step {
+                    (
+                        move_particles::<_, _, true>(
+                            &model,
+                            dt,
+                            back,
+                            &new_v,
+                            &mut v1[..],
+                            &mut x1[..],
+                            &reference,
+                        ),
+                        move_each::<_, _, true>(
+                            &model,
+                            dt,
+                            back,
+                            0..n,
+                            &new_v,
+                            &mut v2[..],
+                            &mut x2[..],
+                            &reference,
+                        ),
+                    )
+                } else {
+                    (
+                        move_particles::<_, _, false>(
+                            &model,
+                            dt,
+                            back,
+                            &new_v,
+                            &mut v1[..],
+                            &mut x1[..],
+                            &reference,
+                        ),
+                        move_each::<_, _, false>(
+                            &model,
+                            dt,
+                            back,
+                            0..n,
+                            &new_v,
+                            &mut v2[..],
+                            &mut x2[..],
+                            &reference,
+                        ),
+                    )
+                };
+                assert_eq!(
+                    (m1, &v1, &x1),
+                    (m2, &v2, &x2),
+                    "round {round}, back {back_step}"
+                );
+                agreed += 1;
+                near += usize::from(m1);
+                declined +=
+                    usize::from(new_v.iter().flatten().any(|v| v.unsigned_abs() >= 1 << 52));
+            }
+        }
+        // Both verdicts, and groups left to the scalar loop, occurred.
+        assert!(near > 50 && near < agreed - 50, "{near} of {agreed} moved");
+        assert!(declined > 10, "{declined} with a speed of 2^52");
     }
 }
