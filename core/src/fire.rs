@@ -466,6 +466,21 @@ pub fn kick_particles<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
         (0, keep @ 1.., Some(hi)) => {
             let keep = keep as i64; // 1 − α < 1 in Q.32
             let lo = mv.steer as u64;
+            #[cfg(target_arch = "x86_64")]
+            if model.lanes {
+                return kick_mixed_lanes(
+                    model,
+                    fm,
+                    mv,
+                    classes,
+                    first,
+                    forces,
+                    velocities,
+                    keep,
+                    (hi, lo),
+                    limit,
+                );
+            }
             kick_each(
                 model,
                 fm,
@@ -513,19 +528,101 @@ fn kick_each<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
     velocities: &V,
     lean: impl Fn([i64; 3], [i64; 3], i64) -> Option<[i64; 3]>,
 ) -> Result<(), Error> {
-    // `dt / m` per class at this move's `dt`, as `new_velocity` forms it per body.
+    let kicks = scaled_kicks(fm, mv);
+    for (k, f) in forces.iter_mut().enumerate().take(velocities.count()) {
+        let i = first + k;
+        let v = velocities.at(k).map(|s| s.to_bits());
+        *f = kick_one(model, fm, mv, &kicks, classes.class_of(i), i, *f, v, &lean)?;
+    }
+    Ok(())
+}
+
+/// `dt / m` per class at this move's `dt`, as `new_velocity` forms it per body.
+#[inline(always)]
+fn scaled_kicks(fm: &FireModel, mv: &FireMove) -> [i64; MAX_CLASSES] {
     let mut kicks = [0i64; MAX_CLASSES];
     for (k, &kick) in kicks.iter_mut().zip(&fm.kick) {
         *k = scaled_kick(kick, mv.scale);
     }
-    for (k, f) in forces.iter_mut().enumerate().take(velocities.count()) {
-        let i = first + k;
-        let c = classes.class_of(i);
-        let v = velocities.at(k).map(|s| s.to_bits());
-        *f = match lean(*f, v, kicks[c]) {
-            Some(nv) => nv,
-            None => new_velocity(model.speed_limit, mv, *f, v, fm.kick[c], Body::Particle(i))?,
+    kicks
+}
+
+/// Particle `i`'s (class `c`) new velocity: `lean`'s, or where that is `None`,
+/// `new_velocity`'s.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn kick_one(
+    model: &Model,
+    fm: &FireModel,
+    mv: &FireMove,
+    kicks: &[i64; MAX_CLASSES],
+    c: usize,
+    i: usize,
+    f: [i64; 3],
+    v: [i64; 3],
+    lean: &impl Fn([i64; 3], [i64; 3], i64) -> Option<[i64; 3]>,
+) -> Result<[i64; 3], Error> {
+    match lean(f, v, kicks[c]) {
+        Some(nv) => Ok(nv),
+        None => new_velocity(model.speed_limit, mv, f, v, fm.kick[c], Body::Particle(i)),
+    }
+}
+
+/// [`kick_each`] with [`mixed_velocity`] for the lean update, eight particles at a time on
+/// the IFMA lanes where they take them (the same bits: `lanes::mixed_velocities` gives
+/// `mixed_velocity`'s values or declines), the rest one by one.
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::too_many_arguments)]
+fn kick_mixed_lanes<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
+    model: &Model,
+    fm: &FireModel,
+    mv: &FireMove,
+    classes: &C,
+    first: usize,
+    forces: &mut [[i64; 3]],
+    velocities: &V,
+    keep: i64,
+    steer: (i64, u64),
+    limit: u64,
+) -> Result<(), Error> {
+    use crate::lanes::KICK_GROUP;
+    const GROUP: usize = KICK_GROUP / 3;
+    let kicks = scaled_kicks(fm, mv);
+    let lean = |f, v, k| mixed_velocity(f, v, k, keep, steer, limit);
+    let n = forces.len().min(velocities.count());
+    let mut start = 0;
+    while start < n {
+        let end = (start + GROUP).min(n);
+        let group = &mut forces[start..end];
+        let (mut f, mut v, mut k) = ([0i64; KICK_GROUP], [0i64; KICK_GROUP], [0i64; KICK_GROUP]);
+        let mut class = [0usize; GROUP];
+        for (p, fp) in group.iter().enumerate() {
+            let vp = velocities.at(start + p).map(|s| s.to_bits());
+            class[p] = classes.class_of(first + start + p);
+            for a in 0..3 {
+                (f[3 * p + a], v[3 * p + a], k[3 * p + a]) = (fp[a], vp[a], kicks[class[p]]);
+            }
+        }
+        let laned = if group.len() == GROUP {
+            crate::lanes::mixed_velocities(&f, &v, &k, keep, steer, limit)
+        } else {
+            None
         };
+        match laned {
+            Some(out) => {
+                for (p, fp) in group.iter_mut().enumerate() {
+                    *fp = [out[3 * p], out[3 * p + 1], out[3 * p + 2]];
+                }
+            }
+            None => {
+                for (p, fp) in group.iter_mut().enumerate() {
+                    let i = first + start + p;
+                    let vp = [v[3 * p], v[3 * p + 1], v[3 * p + 2]];
+                    *fp = kick_one(model, fm, mv, &kicks, class[p], i, *fp, vp, &lean)?;
+                }
+            }
+        }
+        start = end;
     }
     Ok(())
 }
@@ -793,6 +890,102 @@ mod tests {
         // Both outcomes occur often, so both sides of each range test were exercised.
         assert!(
             agreed > 1000 && declined > 1000,
+            "{agreed} agreed, {declined} declined"
+        );
+    }
+
+    /// The lanes' mixing kick gives `mixed_velocity`'s values for eight particles at once,
+    /// and declines a group only where `mixed_velocity` declines one of its particles or a
+    /// value is past the lanes' ranges: forces, speeds, kicks and steering factors over many
+    /// decades, both signs, rounding ties and the edges of the ranges.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_mixing_lanes_agree_with_the_lean_kick() {
+        use crate::lanes::KICK_GROUP;
+        if !crate::lanes::available() {
+            return;
+        }
+        let mut seed = 0x5851_f42d_4c95_7f2du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let (mut agreed, mut declined) = (0u32, 0u32);
+        for round in 0..20_000u32 {
+            // Magnitudes by round: small ones (as in a packing) most often.
+            let fbits = (next() % if round % 3 == 0 { 64 } else { 44 }) as u32;
+            let vbits = (next() % if round % 5 == 0 { 64 } else { 44 }) as u32;
+            let mut value = |bits: u32| -> i64 {
+                let r = next();
+                // The edges of the lanes' range in every tenth round.
+                let m = match (r % 41, round % 10) {
+                    (0, _) => (1 << 52) - 1,
+                    (1, 0) => 1 << 52,
+                    (2, _) => 0,
+                    (3, 0) => return i64::MIN,
+                    (4, 0) => i64::MAX,
+                    _ => ((r >> 8) >> (56 - bits.clamp(1, 56))) as i64,
+                };
+                if r & 128 == 0 {
+                    m
+                } else {
+                    -m
+                }
+            };
+            let f: [i64; KICK_GROUP] = core::array::from_fn(|_| value(fbits));
+            let v: [i64; KICK_GROUP] = core::array::from_fn(|_| value(vbits));
+            // One kick per particle (its class's), up to 2^63 − 1.
+            let kp: [i64; 8] = core::array::from_fn(|_| match round % 13 {
+                0 => 1 << 51, // ties of the kick's rounding, for odd forces
+                _ => (next() >> (1 + next() % 20)) as i64,
+            });
+            let k: [i64; KICK_GROUP] = core::array::from_fn(|c| kp[c / 3]);
+            let keep = match round % 7 {
+                0 => 1 << 32,
+                1 => 1 << 31, // ties of the mixing's rounding, for odd speeds
+                _ => (1i64 << 32) - i64::from(next() as u32 >> (next() % 32)),
+            };
+            let steer = (
+                (next() % if round % 4 == 0 { 1 << 12 } else { 1 << 6 }) as i64,
+                if round % 9 == 0 { 1 << 63 } else { next() },
+            );
+            let limit = if round % 11 == 0 {
+                1 << 62
+            } else {
+                next() >> (2 + next() % 20)
+            };
+            let scalar: [Option<[i64; 3]>; 8] = core::array::from_fn(|p| {
+                let fp = [f[3 * p], f[3 * p + 1], f[3 * p + 2]];
+                let vp = [v[3 * p], v[3 * p + 1], v[3 * p + 2]];
+                mixed_velocity(fp, vp, kp[p], keep, steer, limit)
+            });
+            match crate::lanes::mixed_velocities(&f, &v, &k, keep, steer, limit) {
+                Some(out) => {
+                    for p in 0..8 {
+                        assert_eq!(
+                            scalar[p],
+                            Some([out[3 * p], out[3 * p + 1], out[3 * p + 2]]),
+                            "round {round} particle {p}"
+                        );
+                    }
+                    agreed += 1;
+                }
+                None => {
+                    let past = f.iter().chain(&v).any(|x| x.unsigned_abs() >= 1 << 52)
+                        || steer.0 >= 1 << 10
+                        || limit >= 1 << 62;
+                    assert!(
+                        past || scalar.iter().any(Option::is_none),
+                        "round {round}: declined a group the scalar takes"
+                    );
+                    declined += 1;
+                }
+            }
+        }
+        assert!(
+            agreed > 2000 && declined > 2000,
             "{agreed} agreed, {declined} declined"
         );
     }

@@ -1,11 +1,11 @@
 //! The lanes on AVX-512F and IFMA (`vpmadd52luq`, `vpmadd52huq`: 52 × 52-bit products, low
-//! and high halves): the force kernel's contact tests and the drift; and the blocked
-//! kernel's prefetch hint. The only `unsafe` code of the crate: the feature test's `xgetbv`,
+//! and high halves): the force kernel's contact tests, the drift and FIRE's mixing kick; and
+//! the blocked kernel's prefetch hint. The only `unsafe` code of the crate: the feature test's `xgetbv`,
 //! the calls into the `target_feature` functions, their loads, gathers and stores, each on
 //! memory of a reference it is given, and `prefetcht0`.
 #![allow(unsafe_code)]
 
-use super::{Block, Drift, LaneLaws, BLOCK, DRIFT_GROUP, LANES, NO_LANE};
+use super::{Block, Drift, LaneLaws, BLOCK, DRIFT_GROUP, KICK_GROUP, LANES, NO_LANE};
 use crate::contact_law::{LIMB, SERIES, SERIES_RANGE};
 use crate::pair::norm2;
 use crate::units::{Length, Speed};
@@ -342,4 +342,159 @@ fn drift_lanes<const BACK: bool>(
         k += DRIFT_GROUP;
     }
     (k, moved)
+}
+
+/// [`super::mixed_velocities`]: `available()` must hold (see above).
+#[inline]
+pub(super) fn mixed_velocities(
+    f: &[i64; KICK_GROUP],
+    v: &[i64; KICK_GROUP],
+    k: &[i64; KICK_GROUP],
+    keep: i64,
+    steer: (i64, u64),
+    limit: u64,
+) -> Option<[i64; KICK_GROUP]> {
+    if !(0..1 << 33).contains(&keep) || !(0..1 << 10).contains(&steer.0) || limit >= 1 << 62 {
+        return None;
+    }
+    let mut out = [0i64; KICK_GROUP];
+    // SAFETY: the CPU has AVX-512F and IFMA (see above).
+    let fits = unsafe { mixed_lanes(f, v, k, keep, steer, limit, &mut out) };
+    fits.then_some(out)
+}
+
+/// `x` and its magnitude's two 52-bit limbs' products with `m` (below 2^52 and 2^12):
+/// `(lo(x m0), hi(x m0), lo(x m1), hi(x m1))`.
+#[target_feature(enable = "avx512f,avx512ifma")]
+fn limb_products(a: __m512i, m0: __m512i, m1: __m512i) -> [__m512i; 4] {
+    let zero = _mm512_setzero_si512();
+    [
+        _mm512_madd52lo_epu64(zero, a, m0),
+        _mm512_madd52hi_epu64(zero, a, m0),
+        _mm512_madd52lo_epu64(zero, a, m1),
+        _mm512_madd52hi_epu64(zero, a, m1),
+    ]
+}
+
+/// `negative ? −r : r`.
+#[target_feature(enable = "avx512f")]
+fn signed(r: __m512i, negative: __mmask8) -> __m512i {
+    _mm512_mask_sub_epi64(r, negative, _mm512_setzero_si512(), r)
+}
+
+/// The scalar `mixed_velocity` per coordinate, in sign and magnitude: each rounded product
+/// `round(a m / 2^S)` of a signed `a` is `(|a| m + 2^(S−1)) >> S`, or for a negative `a`
+/// minus `(|a| m + 2^(S−1) − 1) >> S` (to nearest, ties towards +∞, as `shr_round`), on
+/// 52-bit limbs. Writes `out` and returns whether every coordinate was in the scalar's ranges
+/// and the lanes'.
+#[allow(clippy::too_many_arguments)]
+#[target_feature(enable = "avx512f,avx512ifma")]
+fn mixed_lanes(
+    f: &[i64; KICK_GROUP],
+    v: &[i64; KICK_GROUP],
+    k: &[i64; KICK_GROUP],
+    keep: i64,
+    steer: (i64, u64),
+    limit: u64,
+    out: &mut [i64; KICK_GROUP],
+) -> bool {
+    let zero = _mm512_setzero_si512();
+    let one = _mm512_set1_epi64(1);
+    let low = _mm512_set1_epi64(((1u64 << 52) - 1) as i64);
+    let limb = _mm512_set1_epi64(1 << 52);
+    let keep = _mm512_set1_epi64(keep);
+    let s0 = _mm512_set1_epi64(steer.0);
+    let s1_lo = _mm512_set1_epi64((steer.1 & ((1 << 52) - 1)) as i64);
+    let s1_hi = _mm512_set1_epi64((steer.1 >> 52) as i64);
+    let limit_v = _mm512_set1_epi64(limit as i64);
+    let mut bad: __mmask8 = 0;
+    for r in 0..3 {
+        let at = |a: &[i64; KICK_GROUP]| {
+            // SAFETY: `a` holds 24 i64; vector `r < 3` reads eight of them (unaligned).
+            unsafe { _mm512_loadu_si512(a.as_ptr().add(8 * r).cast()) }
+        };
+        let (fv, vv, kv) = (at(f), at(v), at(k));
+        let a = _mm512_abs_epi64(fv);
+        let neg = _mm512_cmplt_epi64_mask(fv, zero);
+        bad |= _mm512_cmpge_epu64_mask(a, limb);
+        bad |= _mm512_cmpge_epu64_mask(_mm512_abs_epi64(vv), limb);
+        bad |= _mm512_cmplt_epi64_mask(kv, zero);
+        // x = v + round(f k / 2^52), k = k1 2^52 + k0.
+        let [l0, h0, l1, h1] =
+            limb_products(a, _mm512_and_si512(kv, low), _mm512_srli_epi64::<52>(kv));
+        let c = _mm512_mask_sub_epi64(
+            _mm512_set1_epi64(1 << 51),
+            neg,
+            _mm512_set1_epi64(1 << 51),
+            one,
+        );
+        let r1 = _mm512_add_epi64(
+            _mm512_add_epi64(h0, l1),
+            _mm512_add_epi64(
+                _mm512_slli_epi64::<52>(h1),
+                _mm512_srli_epi64::<52>(_mm512_add_epi64(l0, c)),
+            ),
+        );
+        bad |= _mm512_cmpge_epu64_mask(r1, _mm512_set1_epi64((1 << 62) + (1 << 52)));
+        let x = _mm512_add_epi64(vv, signed(r1, neg));
+        // The scalar's range: −2^62 ≤ x < 2^62.
+        bad |= _mm512_cmpge_epu64_mask(
+            _mm512_add_epi64(x, _mm512_set1_epi64(1 << 62)),
+            _mm512_set1_epi64(i64::MIN),
+        );
+        // round(x keep / 2^32), |x| = x1 2^52 + x0.
+        let xa = _mm512_abs_epi64(x);
+        let xneg = _mm512_cmplt_epi64_mask(x, zero);
+        let x0 = _mm512_and_si512(xa, low);
+        let l = _mm512_madd52lo_epu64(zero, x0, keep);
+        let h = _mm512_madd52lo_epu64(
+            _mm512_madd52hi_epu64(zero, x0, keep),
+            _mm512_srli_epi64::<52>(xa),
+            keep,
+        );
+        let c = _mm512_mask_sub_epi64(
+            _mm512_set1_epi64(1 << 31),
+            xneg,
+            _mm512_set1_epi64(1 << 31),
+            one,
+        );
+        let r2 = _mm512_add_epi64(
+            _mm512_slli_epi64::<20>(h),
+            _mm512_srli_epi64::<32>(_mm512_add_epi64(l, c)),
+        );
+        // f s0, exact (below 2^62).
+        let p3 = _mm512_add_epi64(
+            _mm512_madd52lo_epu64(zero, a, s0),
+            _mm512_slli_epi64::<52>(_mm512_madd52hi_epu64(zero, a, s0)),
+        );
+        // round(f s1 / 2^64), s1 = s1_hi 2^52 + s1_lo, plus 2^63 (or 2^63 − 1) in limbs.
+        let [m0, m1a, m1b, m2] = limb_products(a, s1_lo, s1_hi);
+        let c0 = _mm512_maskz_mov_epi64(neg, low);
+        let c1 = _mm512_mask_sub_epi64(
+            _mm512_set1_epi64(1 << 11),
+            neg,
+            _mm512_set1_epi64(1 << 11),
+            one,
+        );
+        let m0 = _mm512_add_epi64(m0, c0);
+        let m1 = _mm512_add_epi64(
+            _mm512_add_epi64(m1a, m1b),
+            _mm512_add_epi64(c1, _mm512_srli_epi64::<52>(m0)),
+        );
+        let m2 = _mm512_add_epi64(m2, _mm512_srli_epi64::<52>(m1));
+        let m1 = _mm512_and_si512(m1, low);
+        let r4 = _mm512_add_epi64(_mm512_slli_epi64::<40>(m2), _mm512_srli_epi64::<12>(m1));
+        let y = _mm512_add_epi64(
+            signed(r2, xneg),
+            _mm512_add_epi64(signed(p3, neg), signed(r4, neg)),
+        );
+        // The scalar's range: |y| ≤ limit.
+        bad |= _mm512_cmpgt_epu64_mask(
+            _mm512_add_epi64(y, limit_v),
+            _mm512_slli_epi64::<1>(limit_v),
+        );
+        // SAFETY: `out` holds 24 i64; vector `r < 3` writes eight of them (unaligned).
+        unsafe { _mm512_storeu_si512(out.as_mut_ptr().add(8 * r).cast(), y) };
+    }
+    bad == 0
 }

@@ -1,6 +1,6 @@
 //! The force kernel's contact test and overlap series for eight list entries at once, and
-//! the drift of eight particles at once, on AVX-512 IFMA lanes where the CPU has them, with
-//! the same bits as the scalar paths.
+//! the drift and FIRE's mixing kick of eight particles at once, on AVX-512 IFMA lanes where
+//! the CPU has them, with the same bits as the scalar paths.
 //!
 //! The force kernel ([`crate::step`]) takes a particle block's list entries in
 //! three passes: their separations (scalar: a load of each partner), then here, eight at a
@@ -167,6 +167,28 @@ pub(crate) fn drift<const BACK: bool>(
     reference: &[[crate::units::Length; 3]],
 ) -> (usize, bool) {
     ifma::drift::<BACK>(d, first, new_v, velocities, positions, reference)
+}
+
+/// Coordinates of a FIRE kick group on the lanes: eight particles' three components.
+pub(crate) const KICK_GROUP: usize = 24;
+
+/// FIRE's mixing kick ([`crate::fire`]'s `mixed_velocity`) of eight particles at once, their
+/// forces `f`, velocities `v` and `dt/m` per coordinate `k`, with `1 − α` as `keep` and
+/// `α |v|/|F|` as `steer`; `None` where any coordinate's update would be `None` there, or a
+/// value is past the lanes' ranges (a force or speed of 2^52 or more, a negative `k`, a
+/// `keep` of 2^33 or more, a steering factor's high word of 2^10 or more). Only called where
+/// [`available`] holds.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn mixed_velocities(
+    f: &[i64; KICK_GROUP],
+    v: &[i64; KICK_GROUP],
+    k: &[i64; KICK_GROUP],
+    keep: i64,
+    steer: (i64, u64),
+    limit: u64,
+) -> Option<[i64; KICK_GROUP]> {
+    ifma::mixed_velocities(f, v, k, keep, steer, limit)
 }
 
 /// Classifies the first `n` entries of `block` (see [`Block`]) on the lanes when `lanes`
