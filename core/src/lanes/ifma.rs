@@ -245,6 +245,15 @@ pub(super) fn drift<const BACK: bool>(
     unsafe { drift_lanes::<BACK>(d, first, n, new_v, velocities, positions, reference) }
 }
 
+/// `2^(S−1)` where `negative` is clear, `2^(S−1) − 1` where it is set: what a magnitude's
+/// product takes before its shift by `S` so that the signed value rounds to nearest with
+/// ties towards +∞.
+#[target_feature(enable = "avx512f")]
+fn rounding_half<const S: u32>(negative: __mmask8) -> __m512i {
+    let half = _mm512_set1_epi64(1 << (S - 1));
+    _mm512_mask_sub_epi64(half, negative, half, _mm512_set1_epi64(1))
+}
+
 /// `round(a · m / 2^S)` of a signed `a` as `|a|` and its sign mask, to nearest with ties
 /// towards +∞ (the scalar `mul_round`), for `|a|, m < 2^52` and `S ≤ 52`, modulo 2^64 as
 /// the scalar's `as i64`: `(|a| m + 2^(S−1)) >> S`, and for a negative `a`, minus
@@ -254,9 +263,7 @@ fn round_product<const S: u32>(abs: __m512i, negative: __mmask8, m: __m512i) -> 
     let zero = _mm512_setzero_si512();
     let lo = _mm512_madd52lo_epu64(zero, abs, m);
     let hi = _mm512_madd52hi_epu64(zero, abs, m);
-    let half = _mm512_set1_epi64(1 << (S - 1));
-    let half = _mm512_mask_sub_epi64(half, negative, half, _mm512_set1_epi64(1));
-    let lo = _mm512_add_epi64(lo, half);
+    let lo = _mm512_add_epi64(lo, rounding_half::<S>(negative));
     let hi = _mm512_add_epi64(hi, _mm512_srli_epi64::<52>(lo));
     let lo = _mm512_and_si512(lo, _mm512_set1_epi64(((1u64 << 52) - 1) as i64));
     // floor((hi · 2^52 + lo) / 2^S) with lo < 2^52.
@@ -399,7 +406,6 @@ fn mixed_lanes(
     out: &mut [i64; KICK_GROUP],
 ) -> bool {
     let zero = _mm512_setzero_si512();
-    let one = _mm512_set1_epi64(1);
     let low = _mm512_set1_epi64(((1u64 << 52) - 1) as i64);
     let limb = _mm512_set1_epi64(1 << 52);
     let keep = _mm512_set1_epi64(keep);
@@ -422,12 +428,7 @@ fn mixed_lanes(
         // x = v + round(f k / 2^52), k = k1 2^52 + k0.
         let [l0, h0, l1, h1] =
             limb_products(a, _mm512_and_si512(kv, low), _mm512_srli_epi64::<52>(kv));
-        let c = _mm512_mask_sub_epi64(
-            _mm512_set1_epi64(1 << 51),
-            neg,
-            _mm512_set1_epi64(1 << 51),
-            one,
-        );
+        let c = rounding_half::<52>(neg);
         let r1 = _mm512_add_epi64(
             _mm512_add_epi64(h0, l1),
             _mm512_add_epi64(
@@ -452,12 +453,7 @@ fn mixed_lanes(
             _mm512_srli_epi64::<52>(xa),
             keep,
         );
-        let c = _mm512_mask_sub_epi64(
-            _mm512_set1_epi64(1 << 31),
-            xneg,
-            _mm512_set1_epi64(1 << 31),
-            one,
-        );
+        let c = rounding_half::<32>(xneg);
         let r2 = _mm512_add_epi64(
             _mm512_slli_epi64::<20>(h),
             _mm512_srli_epi64::<32>(_mm512_add_epi64(l, c)),
@@ -470,12 +466,8 @@ fn mixed_lanes(
         // round(f s1 / 2^64), s1 = s1_hi 2^52 + s1_lo, plus 2^63 (or 2^63 − 1) in limbs.
         let [m0, m1a, m1b, m2] = limb_products(a, s1_lo, s1_hi);
         let c0 = _mm512_maskz_mov_epi64(neg, low);
-        let c1 = _mm512_mask_sub_epi64(
-            _mm512_set1_epi64(1 << 11),
-            neg,
-            _mm512_set1_epi64(1 << 11),
-            one,
-        );
+        // 2^63 (or 2^63 − 1) above the low limb: 2^11 (or 2^11 − 1).
+        let c1 = rounding_half::<12>(neg);
         let m0 = _mm512_add_epi64(m0, c0);
         let m1 = _mm512_add_epi64(
             _mm512_add_epi64(m1a, m1b),

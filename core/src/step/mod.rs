@@ -940,53 +940,13 @@ mod tests {
                 .map(|r| r.map(|x| Length::from_bits(x.to_bits() + (next() as i64 % spread))))
                 .collect();
             for back_step in [false, true] {
-                let (mut v1, mut x1) = (old.clone(), positions.clone());
-                let (mut v2, mut x2) = (old.clone(), positions.clone());
-                let (m1, m2) = if back_step {
-                    (
-                        move_particles::<_, _, true>(
-                            &model,
-                            dt,
-                            back,
-                            &new_v,
-                            &mut v1[..],
-                            &mut x1[..],
-                            &reference,
-                        ),
-                        move_each::<_, _, true>(
-                            &model,
-                            dt,
-                            back,
-                            0..n,
-                            &new_v,
-                            &mut v2[..],
-                            &mut x2[..],
-                            &reference,
-                        ),
-                    )
+                let drift = if back_step {
+                    both_drifts::<true>
                 } else {
-                    (
-                        move_particles::<_, _, false>(
-                            &model,
-                            dt,
-                            back,
-                            &new_v,
-                            &mut v1[..],
-                            &mut x1[..],
-                            &reference,
-                        ),
-                        move_each::<_, _, false>(
-                            &model,
-                            dt,
-                            back,
-                            0..n,
-                            &new_v,
-                            &mut v2[..],
-                            &mut x2[..],
-                            &reference,
-                        ),
-                    )
+                    both_drifts::<false>
                 };
+                let (laned, scalar) = drift(&model, dt, back, &new_v, &old, &positions, &reference);
+                let ((m1, v1, x1), (m2, v2, x2)) = (laned, scalar);
                 assert_eq!(
                     (m1, &v1, &x1),
                     (m2, &v2, &x2),
@@ -1001,5 +961,48 @@ mod tests {
         // Both verdicts, and groups left to the scalar loop, occurred.
         assert!(near > 50 && near < agreed - 50, "{near} of {agreed} moved");
         assert!(declined > 10, "{declined} with a speed of 2^52");
+    }
+
+    /// Velocities and positions after a drift, and its half-skin verdict.
+    type Drifted = (
+        bool,
+        std::vec::Vec<[Speed; 3]>,
+        std::vec::Vec<[crate::units::Length; 3]>,
+    );
+
+    /// The same drift by [`move_particles`] (lanes where the model has them) and by the
+    /// scalar loop alone, each on its own copy of the state.
+    fn both_drifts<const BACK: bool>(
+        model: &Model,
+        dt: i64,
+        back: i64,
+        new_v: &[[i64; 3]],
+        old: &[[Speed; 3]],
+        positions: &[[crate::units::Length; 3]],
+        reference: &[[crate::units::Length; 3]],
+    ) -> (Drifted, Drifted) {
+        let (mut v1, mut x1) = (old.to_vec(), positions.to_vec());
+        let (mut v2, mut x2) = (old.to_vec(), positions.to_vec());
+        let n = new_v.len();
+        let m1 = move_particles::<_, _, BACK>(
+            model,
+            dt,
+            back,
+            new_v,
+            &mut v1[..],
+            &mut x1[..],
+            reference,
+        );
+        let m2 = move_each::<_, _, BACK>(
+            model,
+            dt,
+            back,
+            0..n,
+            new_v,
+            &mut v2[..],
+            &mut x2[..],
+            reference,
+        );
+        ((m1, v1, x1), (m2, v2, x2))
     }
 }
