@@ -169,14 +169,26 @@ impl PairLaw {
         (((s - r) << Q) / r.max(1)).min(u64::MAX as u128) as u64
     }
 
+    /// `c/S²` normalised into (2^61, 2^63) (0 without a dashpot) and the shift that gives
+    /// `(c/S²)(v·d)` in Q.64 from its product with `v·d`: what [`crate::lanes`] reads.
+    pub(crate) fn dashpot_constants(&self) -> (i64, u32) {
+        (self.coef_s2, self.coef_shift)
+    }
+
+    /// `(c/S²) (v·d)` in Q.64, rounded to nearest: the dashpot before its `(1 + q)²`.
+    #[inline(always)]
+    pub(crate) fn scaled_dot(&self, dot: i64) -> i128 {
+        // |dot| < 2^63 and coef_s2 < 2^63: the product fits an i128.
+        shr_round(dot as i128 * self.coef_s2 as i128, self.coef_shift)
+    }
+
     /// `(c/S²) (v·d) (1 + q)²` in Q.64, `dot` the raw `v·d` with 48 fractional bits (Speed
     /// times Length, less one Length fraction): the dashpot's force per unit separation
     /// (negative for an approaching pair, whose dashpot pushes it apart). `None` past an
     /// i128.
     #[inline(always)]
     pub(crate) fn dashpot(&self, dot: i64, q: u64) -> Option<i128> {
-        // |dot| < 2^63 and coef_s2 < 2^63: the product fits an i128.
-        let t = shr_round(dot as i128 * self.coef_s2 as i128, self.coef_shift);
+        let t = self.scaled_dot(dot);
         match i64::try_from(t) {
             // (1 + q)² = 1 + (2q + q²): t + t (2q + q²), the bracket in Q.64 below 2 (q is
             // below 2⁻⁶ but in the cold path).

@@ -309,8 +309,7 @@ impl Model {
                         "damping",
                         "at most ~2^44 per (R_i + R_j)^2 of each pair, reduced",
                     ))?;
-                let (s2, series) = m.pair_law[a][b].lane_constants();
-                m.lane_laws.set(a * MAX_CLASSES + b, s2, series);
+                m.lane_laws.set(a * MAX_CLASSES + b, &m.pair_law[a][b]);
                 // Summed in a fixed order so the table is exactly symmetric.
                 let (lo, hi) = if a <= b { (ma, mb) } else { (mb, ma) };
                 m.damp_pair[a][b] = term(m.coef_pair[a][b], &[lo, hi])?;

@@ -5,9 +5,12 @@
 //! memory of a reference it is given, and `prefetcht0`.
 #![allow(unsafe_code)]
 
-use super::{Block, Drift, LaneLaws, BLOCK, DRIFT_GROUP, KICK_GROUP, LANES, NO_LANE};
+use super::{
+    Block, Drift, LaneLaws, BLOCK, DOT_RANGE, DRIFT_GROUP, G_RANGE, KICK_GROUP, LANES, NO_LANE,
+};
 use crate::contact_law::{LIMB, SERIES, SERIES_RANGE};
 use crate::pair::norm2;
+use crate::units::LENGTH_FRAC;
 use crate::units::{Length, Speed};
 use core::arch::x86_64::*;
 
@@ -54,7 +57,7 @@ unsafe fn xcr0() -> u64 {
 /// [`super::classify`] on the lanes; `available()` must hold (the model only sets its
 /// `lanes` flag where it does).
 #[inline]
-pub(super) fn classify<const FORCES: bool>(
+pub(super) fn classify<const DAMPED: bool>(
     laws: &LaneLaws,
     block: &mut Block,
     n: usize,
@@ -62,7 +65,7 @@ pub(super) fn classify<const FORCES: bool>(
 ) {
     // SAFETY: the CPU has AVX-512F and IFMA (the model's `lanes` flag, which gates this
     // call, is only set where `available()` holds).
-    unsafe { classify_lanes::<FORCES>(laws, block, n.min(BLOCK), single) }
+    unsafe { classify_lanes::<DAMPED>(laws, block, n.min(BLOCK), single) }
 }
 
 /// `a < b` for two-limb numbers `(hi, lo)`.
@@ -108,8 +111,244 @@ pub(super) fn force_components(q: &[u64; 8], d: &[i64; 8]) -> [i64; 8] {
     out
 }
 
+/// The low 52 bits, in every lane.
+#[target_feature(enable = "avx512f")]
+fn low_limb() -> __m512i {
+    _mm512_set1_epi64(((1u64 << LIMB) - 1) as i64)
+}
+
+/// A pair's dashpot constants as the lanes read them: `c/S²`'s two limbs and its shift.
+#[derive(Clone, Copy)]
+struct Dashpot {
+    coef_hi: __m512i,
+    coef_lo: __m512i,
+    shift: __m512i,
+}
+
+/// `round(dot · c / 2^s)` to nearest with ties towards +∞ (the scalar `scaled_dot`) as a
+/// magnitude, for `|dot|` (`abs`, below 2^51; `negative` its sign) and `c` below 2^63, `s`
+/// from 1 to 115; and whether it is below 2^62. With `|dot| c = M 2^52 + lo`: for `s ≤ 52`,
+/// `M 2^(52 − s) + ((lo + 2^(s−1) − neg) >> s)`; beyond, `(M + 2^(s−53) − (lo = 0 and
+/// neg)) >> (s − 52)` (the floor of a floor).
+#[inline]
 #[target_feature(enable = "avx512f,avx512ifma")]
-fn classify_lanes<const FORCES: bool>(laws: &LaneLaws, block: &mut Block, n: usize, single: bool) {
+fn scaled_dot(abs: __m512i, negative: __mmask8, p: Dashpot) -> (__m512i, __mmask8) {
+    let zero = _mm512_setzero_si512();
+    let one = _mm512_set1_epi64(1);
+    let limb = _mm512_set1_epi64(LIMB as i64);
+    let lo = _mm512_madd52lo_epu64(zero, abs, p.coef_lo);
+    let m = _mm512_add_epi64(
+        _mm512_add_epi64(
+            _mm512_madd52hi_epu64(zero, abs, p.coef_lo),
+            _mm512_madd52lo_epu64(zero, abs, p.coef_hi),
+        ),
+        _mm512_slli_epi64::<52>(_mm512_madd52hi_epu64(zero, abs, p.coef_hi)),
+    );
+    let wide = _mm512_cmpgt_epu64_mask(p.shift, limb);
+    let half = _mm512_sllv_epi64(one, _mm512_sub_epi64(p.shift, one));
+    let half = _mm512_mask_sub_epi64(half, negative, half, one);
+    let narrow = _mm512_add_epi64(
+        _mm512_sllv_epi64(m, _mm512_sub_epi64(limb, p.shift)),
+        _mm512_srlv_epi64(_mm512_add_epi64(lo, half), p.shift),
+    );
+    // M below 2^(10 + s), or the shifted M alone reaches 2^62.
+    let narrow_fits = _mm512_cmpeq_epi64_mask(
+        _mm512_srlv_epi64(m, _mm512_add_epi64(p.shift, _mm512_set1_epi64(10))),
+        zero,
+    );
+    let up = _mm512_add_epi64(
+        m,
+        _mm512_sllv_epi64(one, _mm512_sub_epi64(p.shift, _mm512_set1_epi64(53))),
+    );
+    let up = _mm512_mask_sub_epi64(up, _mm512_cmpeq_epi64_mask(lo, zero) & negative, up, one);
+    let wide_t = _mm512_srlv_epi64(up, _mm512_sub_epi64(p.shift, limb));
+    let t = _mm512_mask_mov_epi64(narrow, wide, wide_t);
+    let fits = (narrow_fits | wide) & _mm512_cmplt_epu64_mask(t, _mm512_set1_epi64(1 << G_RANGE));
+    (t, fits)
+}
+
+/// The dashpot `t + ⌊t v / 2^64⌋` of [`crate::contact_law::PairLaw::dashpot`], signed, for
+/// `t` as its magnitude (below 2^62) and sign and the overlap `q52` (Q.52, below 2^46), with
+/// `v = 2q + ⌊q² / 2^64⌋` in Q.64 (`(1 + q)² − 1`).
+#[inline]
+#[target_feature(enable = "avx512f,avx512ifma")]
+fn dashpot(t: __m512i, negative: __mmask8, q52: __m512i) -> __m512i {
+    const UP: u32 = 64 - LIMB;
+    let zero = _mm512_setzero_si512();
+    let low = low_limb();
+    // q² in Q.64 is (q52² = hi 2^52 + lo) >> 40.
+    let v = _mm512_add_epi64(
+        _mm512_add_epi64(
+            _mm512_slli_epi64::<{ UP + 1 }>(q52),
+            _mm512_slli_epi64::<UP>(_mm512_madd52hi_epu64(zero, q52, q52)),
+        ),
+        _mm512_srli_epi64::<{ LIMB - UP }>(_mm512_madd52lo_epu64(zero, q52, q52)),
+    );
+    let (vh, vl) = (_mm512_srli_epi64::<52>(v), _mm512_and_si512(v, low));
+    let (th, tl) = (_mm512_srli_epi64::<52>(t), _mm512_and_si512(t, low));
+    // |t| v = upper 2^104 + mid 2^52 + c0 (mid below 3 · 2^52).
+    let upper = _mm512_add_epi64(
+        _mm512_madd52lo_epu64(_mm512_madd52hi_epu64(zero, th, vl), th, vh),
+        _mm512_madd52hi_epu64(zero, tl, vh),
+    );
+    let mid = _mm512_madd52hi_epu64(
+        _mm512_madd52lo_epu64(_mm512_madd52lo_epu64(zero, th, vl), tl, vh),
+        tl,
+        vl,
+    );
+    let c0 = _mm512_madd52lo_epu64(zero, tl, vl);
+    // A negative t's floor is minus the magnitude's ceiling: + 2^64 − 1 before the shift.
+    let round = _mm512_maskz_mov_epi64(negative, _mm512_set1_epi64(1 << UP));
+    let round = _mm512_mask_sub_epi64(
+        round,
+        negative & _mm512_cmpeq_epi64_mask(c0, zero),
+        round,
+        _mm512_set1_epi64(1),
+    );
+    let w = _mm512_add_epi64(
+        _mm512_slli_epi64::<{ LIMB - UP }>(upper),
+        _mm512_srli_epi64::<UP>(_mm512_add_epi64(mid, round)),
+    );
+    signed(_mm512_add_epi64(t, w), negative)
+}
+
+/// A component of the force vector, `(g d + 2^63) >> 64` (the scalar `force_vector`) for
+/// `g` below 2^62 and a component `d` (`a = |d|` below 2^52): with `g |d| = K 2^52 + r0`,
+/// `(K + 2^11) >> 12`, and for a negative `d` minus `(K + 2^11 − (r0 = 0)) >> 12`.
+#[inline]
+#[target_feature(enable = "avx512f,avx512ifma")]
+fn wide_force_component(g: __m512i, d: __m512i, a: __m512i) -> __m512i {
+    const UP: u32 = 64 - LIMB;
+    let zero = _mm512_setzero_si512();
+    let (gh, gl) = (_mm512_srli_epi64::<52>(g), _mm512_and_si512(g, low_limb()));
+    let r0 = _mm512_madd52lo_epu64(zero, gl, a);
+    let k = _mm512_add_epi64(
+        _mm512_madd52lo_epu64(_mm512_madd52hi_epu64(zero, gl, a), gh, a),
+        _mm512_slli_epi64::<52>(_mm512_madd52hi_epu64(zero, gh, a)),
+    );
+    let negative = _mm512_cmplt_epi64_mask(d, zero);
+    let half = _mm512_set1_epi64(1 << (UP - 1));
+    let half = _mm512_mask_sub_epi64(
+        half,
+        negative & _mm512_cmpeq_epi64_mask(r0, zero),
+        half,
+        _mm512_set1_epi64(1),
+    );
+    signed(_mm512_srli_epi64::<UP>(_mm512_add_epi64(k, half)), negative)
+}
+
+/// Eight damped contacts' forces ([`super::damped_force`]) from their overlaps `q52` (Q.52),
+/// separations `d` (magnitudes `a`, below 2^52) and velocity differences `dv`: the lanes that
+/// push, those in the lanes' ranges, and the force vectors (zero where a lane does not push).
+#[inline]
+#[target_feature(enable = "avx512f,avx512ifma")]
+fn damped_forces(
+    q52: __m512i,
+    d: [__m512i; 3],
+    a: [__m512i; 3],
+    dv: [__m512i; 3],
+    pair: Dashpot,
+) -> (__mmask8, __mmask8, [__m512i; 3]) {
+    let zero = _mm512_setzero_si512();
+    // v·d = sh 2^52 + sl, exactly, from the magnitudes' limb products and their signs.
+    let (mut sl, mut sh) = (zero, zero);
+    let mut fits: __mmask8 = 0xff;
+    for k in 0..3 {
+        let va = _mm512_abs_epi64(dv[k]);
+        fits &= _mm512_cmplt_epu64_mask(va, _mm512_set1_epi64(1 << LIMB));
+        let neg = _mm512_cmplt_epi64_mask(dv[k], zero) ^ _mm512_cmplt_epi64_mask(d[k], zero);
+        let lo = _mm512_madd52lo_epu64(zero, va, a[k]);
+        let hi = _mm512_madd52hi_epu64(zero, va, a[k]);
+        sl = _mm512_mask_sub_epi64(_mm512_add_epi64(sl, lo), neg, sl, lo);
+        sh = _mm512_mask_sub_epi64(_mm512_add_epi64(sh, hi), neg, sh, hi);
+    }
+    // dot = ⌊v·d / 2^40⌋ = sh 2^12 + ⌊sl / 2^40⌋, computed while |sh| < 2^40 (so that
+    // sh 2^12 stays below 2^52; a larger one puts |dot| past the range anyway).
+    fits &= _mm512_cmplt_epu64_mask(_mm512_abs_epi64(sh), _mm512_set1_epi64(1 << LENGTH_FRAC));
+    let dot = _mm512_add_epi64(
+        _mm512_slli_epi64::<{ LIMB - LENGTH_FRAC }>(sh),
+        _mm512_srai_epi64::<LENGTH_FRAC>(sl),
+    );
+    let dot_abs = _mm512_abs_epi64(dot);
+    fits &= _mm512_cmplt_epu64_mask(dot_abs, _mm512_set1_epi64(1 << DOT_RANGE));
+    let negative = _mm512_cmplt_epi64_mask(dot, zero);
+    let (t, t_fits) = scaled_dot(dot_abs, negative, pair);
+    fits &= t_fits;
+    let dash = dashpot(t, negative, q52);
+    // G = q − dashpot: a force where the spring pushes harder than the dashpot pulls.
+    let q = _mm512_slli_epi64::<{ 64 - LIMB }>(q52);
+    let push = _mm512_cmplt_epi64_mask(dash, q);
+    let g = _mm512_sub_epi64(q, dash);
+    fits &= !push | _mm512_cmplt_epu64_mask(g, _mm512_set1_epi64(1 << G_RANGE));
+    let f =
+        core::array::from_fn(|k| _mm512_maskz_mov_epi64(push, wide_force_component(g, d[k], a[k])));
+    (push & fits, fits, f)
+}
+
+/// What the damped lanes compute, for the tests.
+#[cfg(test)]
+pub(super) struct DampedLanes {
+    /// The lanes that push.
+    pub(super) push: u8,
+    /// The lanes in the lanes' ranges.
+    pub(super) fits: u8,
+    /// The forces, by axis.
+    pub(super) f: [[i64; 8]; 3],
+    /// [`scaled_dot`] of `dot`, signed (where it fits).
+    pub(super) scaled: [i64; 8],
+    /// [`dashpot`] of it and `q52`.
+    pub(super) dashpot: [i64; 8],
+}
+
+/// [`damped_forces`] of eight lanes of pair `pair`, and [`scaled_dot`] and [`dashpot`] of
+/// `dot` (below 2^51) and `q52`, for the tests; `available()` must hold.
+#[cfg(test)]
+pub(super) fn damped_lane_forces(
+    q52: &[u64; 8],
+    d: &[[i64; 8]; 3],
+    dv: &[[i64; 8]; 3],
+    dot: &[i64; 8],
+    laws: &LaneLaws,
+    pair: usize,
+) -> DampedLanes {
+    assert!(available());
+    let mut out = DampedLanes {
+        push: 0,
+        fits: 0,
+        f: [[0; 8]; 3],
+        scaled: [0; 8],
+        dashpot: [0; 8],
+    };
+    // SAFETY: the CPU has AVX-512F and IFMA (asserted); the loads and the stores are of
+    // eight-element arrays of 64-bit integers.
+    unsafe {
+        let load = |a: &[i64; 8]| _mm512_loadu_si512(a.as_ptr().cast());
+        let pair = Dashpot {
+            coef_hi: _mm512_set1_epi64(laws.coef_hi[pair] as i64),
+            coef_lo: _mm512_set1_epi64(laws.coef_lo[pair] as i64),
+            shift: _mm512_set1_epi64(laws.coef_shift[pair] as i64),
+        };
+        let dl = [load(&d[0]), load(&d[1]), load(&d[2])];
+        let a = dl.map(|x| _mm512_abs_epi64(x));
+        let dvl = [load(&dv[0]), load(&dv[1]), load(&dv[2])];
+        let q = _mm512_loadu_si512(q52.as_ptr().cast());
+        let (push, fits, f) = damped_forces(q, dl, a, dvl, pair);
+        for axis in 0..3 {
+            _mm512_storeu_si512(out.f[axis].as_mut_ptr().cast(), f[axis]);
+        }
+        (out.push, out.fits) = (push, fits);
+        let dot = load(dot);
+        let negative = _mm512_cmplt_epi64_mask(dot, _mm512_setzero_si512());
+        let (t, _) = scaled_dot(_mm512_abs_epi64(dot), negative, pair);
+        _mm512_storeu_si512(out.scaled.as_mut_ptr().cast(), signed(t, negative));
+        let dash = dashpot(t, negative, q);
+        _mm512_storeu_si512(out.dashpot.as_mut_ptr().cast(), dash);
+    }
+    out
+}
+
+#[target_feature(enable = "avx512f,avx512ifma")]
+fn classify_lanes<const DAMPED: bool>(laws: &LaneLaws, block: &mut Block, n: usize, single: bool) {
     let zero = _mm512_setzero_si512();
     let low = _mm512_set1_epi64(((1u64 << LIMB) - 1) as i64);
     let unit = _mm512_set1_epi64(1 << LIMB);
@@ -124,8 +363,13 @@ fn classify_lanes<const FORCES: bool>(laws: &LaneLaws, block: &mut Block, n: usi
         pair0(&laws.pre),
         pair0(&laws.inv),
     );
+    let mut dashpot = Dashpot {
+        coef_hi: pair0(&laws.coef_hi),
+        coef_lo: pair0(&laws.coef_lo),
+        shift: pair0(&laws.coef_shift),
+    };
     let _ = NO_LANE;
-    let (mut contacts, mut scalars) = (0u64, 0u64);
+    let (mut contacts, mut pushes, mut scalars) = (0u64, 0u64, 0u64);
     for g in 0..n.div_ceil(LANES) {
         let o = g * LANES;
         let load = |a: &[i64; BLOCK]| {
@@ -145,6 +389,13 @@ fn classify_lanes<const FORCES: bool>(laws: &LaneLaws, block: &mut Block, n: usi
                 s2l = _mm512_i32gather_epi64::<8>(idx, laws.s2_lo.as_ptr().cast());
                 pre = _mm512_i32gather_epi64::<8>(idx, laws.pre.as_ptr().cast());
                 inv = _mm512_i32gather_epi64::<8>(idx, laws.inv.as_ptr().cast());
+                if DAMPED {
+                    dashpot = Dashpot {
+                        coef_hi: _mm512_i32gather_epi64::<8>(idx, laws.coef_hi.as_ptr().cast()),
+                        coef_lo: _mm512_i32gather_epi64::<8>(idx, laws.coef_lo.as_ptr().cast()),
+                        shift: _mm512_i32gather_epi64::<8>(idx, laws.coef_shift.as_ptr().cast()),
+                    };
+                }
             }
         }
         let (ax, ay, az) = (
@@ -206,13 +457,23 @@ fn classify_lanes<const FORCES: bool>(laws: &LaneLaws, block: &mut Block, n: usi
         let q_out = &mut block.q[o..o + LANES];
         // SAFETY: `q_out` holds eight u64, the 64 bytes written (unaligned).
         unsafe { _mm512_storeu_si512(q_out.as_mut_ptr().cast(), q) };
-        if FORCES {
+        let (good, push) = if DAMPED {
+            let dv = [load(&block.v[0]), load(&block.v[1]), load(&block.v[2])];
+            let (push, fits, f) = damped_forces(q52, [dx, dy, dz], [ax, ay, az], dv, dashpot);
+            for (axis, f) in f.into_iter().enumerate() {
+                store(&mut block.f[axis], f);
+            }
+            let good = contact & !beyond & laned & !big & fits;
+            (good, good & push)
+        } else {
             for (axis, (d, a)) in [(dx, ax), (dy, ay), (dz, az)].into_iter().enumerate() {
                 store(&mut block.f[axis], force_component(q52, d, a));
             }
-        }
-        let good = contact & !beyond & laned & !big;
+            let good = contact & !beyond & laned & !big;
+            (good, good)
+        };
         contacts |= (good as u64) << o;
+        pushes |= (push as u64) << o;
         scalars |= ((big | (contact & !good)) as u64) << o;
     }
     // Bits past entry n are garbage lanes: cleared, as the one-entry function leaves them.
@@ -222,6 +483,7 @@ fn classify_lanes<const FORCES: bool>(laws: &LaneLaws, block: &mut Block, n: usi
         (1u64 << n) - 1
     };
     block.contact = contacts & valid;
+    block.push = pushes & valid;
     block.scalar = scalars & valid;
 }
 

@@ -1,21 +1,24 @@
-//! The force kernel's contact test and overlap series for eight list entries at once, and
-//! the drift and FIRE's mixing kick of eight particles at once, on AVX-512 IFMA lanes where
-//! the CPU has them, with the same bits as the scalar paths.
+//! The force kernel's contact test, overlap series and force for eight list entries at once,
+//! and the drift and FIRE's mixing kick of eight particles at once, on AVX-512 IFMA lanes
+//! where the CPU has them, with the same bits as the scalar paths.
 //!
 //! The force kernel ([`crate::step`]) takes a particle block's list entries in
 //! three passes: their separations (scalar: a load of each partner), then here, eight at a
-//! time, the squared distance, the contact and overlap tests and the series of
-//! [`crate::contact_law`] (all exact integer arithmetic on 52-bit limbs), then the forces,
-//! in list order (scalar: sums into other particles). An entry a lane cannot take (an
-//! overlap past the series or past half the contact distance, a separation of 2⁵² or more)
-//! is marked for the one-entry path, so a lane never decides an error or a rare case.
+//! time, the squared distance, the contact and overlap tests, the series of
+//! [`crate::contact_law`] and the force vector, with the dashpot in a damped step (all
+//! exact integer arithmetic on 52-bit limbs), then the forces' sums, in list order (scalar:
+//! sums into other particles). An entry a lane cannot take (an overlap past the series or
+//! past half the contact distance, a separation of 2⁵² or more, a dashpot's value past the
+//! lanes' ranges) is marked for the one-entry path, so a lane never decides an error or a
+//! rare case.
 //!
 //! [`classify_scalar`] is the same function entry by entry; the tests hold the two equal,
 //! and the golden files hold the kernel's bits on machines with and without the lanes.
 
-use crate::contact_law::{force_vector, series, LIMB, SERIES_RANGE};
+use crate::contact_law::{force_vector, series, PairLaw, LIMB, SERIES_RANGE};
 use crate::model::MAX_CLASSES;
 use crate::pair::norm2;
+use crate::units::LENGTH_FRAC;
 
 #[cfg(target_arch = "x86_64")]
 mod ifma;
@@ -26,8 +29,20 @@ pub(crate) const BLOCK: usize = 64;
 /// Entries per lane group.
 pub(crate) const LANES: usize = 8;
 
-/// `pre` of a class pair the lanes do not take (no series, or `S²` past 104 bits).
+/// `pre` of a class pair the lanes do not take (no series, `S²` past 104 bits, or a dashpot
+/// shift past [`MAX_DASHPOT_SHIFT`]).
 const NO_LANE: u64 = 64;
+
+/// The largest dashpot shift the lanes take (a dashpot so weak, `c/S²` below about 2⁻⁶⁰ in
+/// reduced units, that no scene has it, takes the one-entry path).
+const MAX_DASHPOT_SHIFT: u32 = 115;
+
+/// A damped contact's `|v·d|` (raw, 48 fractional bits) on the lanes is below this; the
+/// dashpot's `|(c/S²)(v·d)|` and the force per separation `G` (Q.64) below [`G_RANGE`].
+pub(crate) const DOT_RANGE: u32 = 51;
+
+/// See [`DOT_RANGE`].
+pub(crate) const G_RANGE: u32 = 62;
 
 /// The class pairs' constants as the lanes read them, indexed by `ci · MAX_CLASSES + cj`.
 #[derive(Debug, Clone)]
@@ -40,6 +55,14 @@ pub(crate) struct LaneLaws {
     pre: [u64; MAX_CLASSES * MAX_CLASSES],
     /// The series' `2^(51 + L) / S²`.
     inv: [u64; MAX_CLASSES * MAX_CLASSES],
+    /// The dashpot's normalised `c/S²` above its low 52 bits ...
+    coef_hi: [u64; MAX_CLASSES * MAX_CLASSES],
+    /// ... its low 52 bits ...
+    coef_lo: [u64; MAX_CLASSES * MAX_CLASSES],
+    /// ... and its shift ([`PairLaw::dashpot_constants`]).
+    coef_shift: [u64; MAX_CLASSES * MAX_CLASSES],
+    /// The laws themselves: the entry-by-entry function's dashpot.
+    law: [PairLaw; MAX_CLASSES * MAX_CLASSES],
 }
 
 impl Default for LaneLaws {
@@ -49,23 +72,32 @@ impl Default for LaneLaws {
             s2_lo: [0; MAX_CLASSES * MAX_CLASSES],
             pre: [NO_LANE; MAX_CLASSES * MAX_CLASSES],
             inv: [0; MAX_CLASSES * MAX_CLASSES],
+            coef_hi: [0; MAX_CLASSES * MAX_CLASSES],
+            coef_lo: [0; MAX_CLASSES * MAX_CLASSES],
+            coef_shift: [1; MAX_CLASSES * MAX_CLASSES],
+            law: [PairLaw::default(); MAX_CLASSES * MAX_CLASSES],
         }
     }
 }
 
 impl LaneLaws {
-    /// Sets pair `index`'s constants from its `S²` and its series' shift and inverse
-    /// (`None`: no series).
-    pub(crate) fn set(&mut self, index: usize, s2: u128, series: Option<(u32, u64)>) {
+    /// Sets pair `index`'s constants from its law.
+    pub(crate) fn set(&mut self, index: usize, law: &PairLaw) {
+        let (s2, series) = law.lane_constants();
+        let (coef, shift) = law.dashpot_constants();
         self.s2_hi[index] = (s2 >> LIMB) as u64;
         self.s2_lo[index] = (s2 & LOW) as u64;
         // S² below 2^104, so that r² and S² are two limbs and `pre` at most 51.
         let (pre, inv) = match series {
-            Some((pre, inv)) if s2 >> 104 == 0 => (pre as u64, inv),
+            Some((pre, inv)) if s2 >> 104 == 0 && shift <= MAX_DASHPOT_SHIFT => (pre as u64, inv),
             _ => (NO_LANE, 0),
         };
         self.pre[index] = pre;
         self.inv[index] = inv;
+        self.coef_hi[index] = coef as u64 >> LIMB;
+        self.coef_lo[index] = coef as u64 & LOW as u64;
+        self.coef_shift[index] = shift as u64;
+        self.law[index] = *law;
     }
 }
 
@@ -77,7 +109,7 @@ const LOW: u128 = (1 << LIMB) - 1;
 pub(crate) struct Block {
     /// Separations `x_j − x_i` (raw Length), by axis.
     pub(crate) d: [[i64; BLOCK]; 3],
-    /// The partner's velocity (raw Speed), by axis: damped kernels only.
+    /// The velocity difference `v_j − v_i` (raw Speed), by axis: damped kernels only.
     pub(crate) v: [[i64; BLOCK]; 3],
     /// The partner's index.
     pub(crate) j: [u32; BLOCK],
@@ -85,11 +117,15 @@ pub(crate) struct Block {
     pub(crate) pair: [u32; BLOCK],
     /// `q` (Q.64) of the entries marked in `contact`.
     pub(crate) q: [u64; BLOCK],
-    /// Their elastic force vectors `q (x_j − x_i)` (raw Force), by axis: the force on `j`
-    /// without a dashpot.
+    /// The forces on `j` of the entries marked in `push` (raw Force), by axis: `q (x_j −
+    /// x_i)` without a dashpot, `G (x_j − x_i)` with it.
     pub(crate) f: [[i64; BLOCK]; 3],
     /// Bit `k`: entry `k` is a contact in the series.
     pub(crate) contact: u64,
+    /// Bit `k`: entry `k` is a contact in the series that carries a force (every one without
+    /// a dashpot; with it, those whose dashpot does not pull harder than the spring pushes,
+    /// `G > 0`, which add the pair's dashpot term to the implicit divisor).
+    pub(crate) push: u64,
     /// Bit `k`: entry `k` takes the one-entry path.
     pub(crate) scalar: u64,
 }
@@ -104,6 +140,7 @@ impl Default for Block {
             q: [0; BLOCK],
             f: [[0; BLOCK]; 3],
             contact: 0,
+            push: 0,
             scalar: 0,
         }
     }
@@ -193,9 +230,9 @@ pub(crate) fn mixed_velocities(
 
 /// Classifies the first `n` entries of `block` (see [`Block`]) on the lanes when `lanes`
 /// (only ever set where [`available`]), else entry by entry; `single`: every entry's pair
-/// is index 0; `FORCES`: with the elastic force vectors.
+/// is index 0; `DAMPED`: the forces with the dashpot (from `block.v`), else the elastic ones.
 #[inline]
-pub(crate) fn classify<const FORCES: bool>(
+pub(crate) fn classify<const DAMPED: bool>(
     laws: &LaneLaws,
     block: &mut Block,
     n: usize,
@@ -204,21 +241,52 @@ pub(crate) fn classify<const FORCES: bool>(
 ) {
     #[cfg(target_arch = "x86_64")]
     if lanes {
-        ifma::classify::<FORCES>(laws, block, n, single);
+        ifma::classify::<DAMPED>(laws, block, n, single);
         return;
     }
     let _ = lanes;
-    classify_scalar::<FORCES>(laws, block, n, single);
+    classify_scalar::<DAMPED>(laws, block, n, single);
+}
+
+/// A damped contact's force on the lanes' terms: `Some(None)` when the dashpot pulls at
+/// least as hard as the spring pushes (`G ≤ 0`: no force), `Some(Some(f))` the force vector
+/// on `j` of [`crate::step`]'s kernel (`G = q − dashpot`), `None` when a value leaves the
+/// lanes' ranges (a velocity difference of 2⁵² or more, `|v·d|` of 2^[`DOT_RANGE`] or more,
+/// the scaled `|v·d|` or `G` of 2^[`G_RANGE`] or more): the one-entry path's.
+pub(crate) fn damped_force(
+    law: &PairLaw,
+    q: u64,
+    d: &[i64; 3],
+    dv: &[i64; 3],
+) -> Option<Option<[i64; 3]>> {
+    if dv.iter().any(|x| x.unsigned_abs() >= 1 << LIMB) {
+        return None;
+    }
+    // |dv|, |d| < 2^52: the sum fits an i128, and the shifted dot then an i64.
+    let dot: i128 = (0..3).map(|k| dv[k] as i128 * d[k] as i128).sum();
+    let dot = (dot >> LENGTH_FRAC) as i64;
+    if dot.unsigned_abs() >= 1 << DOT_RANGE || law.scaled_dot(dot).unsigned_abs() >= 1 << G_RANGE {
+        return None;
+    }
+    let g = q as i128 - law.dashpot(dot, q)?;
+    if g <= 0 {
+        return Some(None);
+    }
+    if g >= 1 << G_RANGE {
+        return None;
+    }
+    Some(force_vector(g, d))
 }
 
 /// [`classify`] entry by entry: the lanes' function, written out.
-pub(crate) fn classify_scalar<const FORCES: bool>(
+pub(crate) fn classify_scalar<const DAMPED: bool>(
     laws: &LaneLaws,
     block: &mut Block,
     n: usize,
     single: bool,
 ) {
     block.contact = 0;
+    block.push = 0;
     block.scalar = 0;
     for k in 0..n.min(BLOCK) {
         let p = if single { 0 } else { block.pair[k] as usize };
@@ -241,12 +309,24 @@ pub(crate) fn classify_scalar<const FORCES: bool>(
             continue;
         }
         let q = series((eps >> laws.pre[p]) as u64, laws.inv[p]) << (64 - LIMB);
-        if FORCES {
+        let f = if DAMPED {
+            let dv = [block.v[0][k], block.v[1][k], block.v[2][k]];
+            match damped_force(&laws.law[p], q, &d, &dv) {
+                Some(f) => f,
+                None => {
+                    block.scalar |= bit;
+                    continue;
+                }
+            }
+        } else {
             // q < 2^58 in the series, so the force vector is in range.
-            let f = force_vector(q as i128, &d).unwrap_or_default();
+            force_vector(q as i128, &d)
+        };
+        if let Some(f) = f {
             for axis in 0..3 {
                 block.f[axis][k] = f[axis];
             }
+            block.push |= bit;
         }
         block.q[k] = q;
         block.contact |= bit;
@@ -279,24 +359,56 @@ mod tests {
 
     /// Contact distances (raw) of the test's class pairs: host-like sizes, the series'
     /// smallest and past the lanes' largest `S²` (those two take the one-entry path).
-    const CONTACTS: [i64; 7] = [
+    const CONTACTS: [i64; 8] = [
         D,
         D * 3 / 2,
         5 * D,
         3 * D + 7,
         16 * D + 12345,
+        D,
         1 << 26,
         1 << 53,
     ];
 
+    /// Their dashpot coefficients (raw Q32.32): host-like ones (shifts 46, 49, 52), weak
+    /// ones (shifts 79, 53), powers of two at a power of two `S²` (`c/S²` without a low limb,
+    /// shifts 46 and 63), a strong one at a small pair (shift 10).
+    const COEFS: [i64; 8] = [
+        1 << 32,
+        1_288_490_189,
+        1 << 30,
+        7,
+        12_000_000_017,
+        1 << 15,
+        1 << 40,
+        5,
+    ];
+
     fn laws() -> (LaneLaws, [PairLaw; CONTACTS.len()]) {
         let mut lanes = LaneLaws::default();
-        let laws = CONTACTS.map(|s| PairLaw::new(s, 0).expect("law"));
+        let laws: [PairLaw; CONTACTS.len()] =
+            core::array::from_fn(|p| PairLaw::new(CONTACTS[p], COEFS[p]).expect("law"));
         for (p, law) in laws.iter().enumerate() {
-            let (s2, series) = law.lane_constants();
-            lanes.set(p, s2, series);
+            lanes.set(p, law);
         }
         (lanes, laws)
+    }
+
+    /// A velocity difference component: zero, or of either sign with a magnitude spread
+    /// over 2^20..2^53 (so that `v·d`, its scaled value and `G` meet the lanes' ranges'
+    /// edges), at times a power of two.
+    fn velocity(rng: &mut Stream) -> i64 {
+        let k = 20 + rng.below(34) as u32;
+        let x = match rng.below(8) {
+            0 => return 0,
+            1 => 1i64 << k,
+            _ => (1i64 << k) + rng.below(1 << k) as i64,
+        };
+        if rng.below(2) == 0 {
+            x
+        } else {
+            -x
+        }
     }
 
     /// A separation of pair `s` in one of the cases the lanes tell apart: apart, in the
@@ -406,6 +518,7 @@ mod tests {
                 };
                 for axis in 0..3 {
                     block.d[axis][k] = d[axis];
+                    block.v[axis][k] = velocity(&mut rng);
                 }
                 block.pair[k] = p as u32;
             }
@@ -413,48 +526,186 @@ mod tests {
         }
     }
 
+    /// The one-entry kernel's damped force of a contact in the series ([`crate::step`]:
+    /// `G = q − dashpot`, no force at `G ≤ 0`), or `None` past the lanes' ranges.
+    fn kernel_damped_force(
+        law: &PairLaw,
+        q: u64,
+        d: &[i64; 3],
+        dv: &[i64; 3],
+    ) -> Option<Option<[i64; 3]>> {
+        let dot = (0..3).map(|k| dv[k] as i128 * d[k] as i128).sum::<i128>() >> LENGTH_FRAC;
+        if dv.iter().any(|x| x.unsigned_abs() >= 1 << 52) || dot.unsigned_abs() >= 1 << 51 {
+            return None;
+        }
+        let dot = dot as i64;
+        let scaled = law.dashpot_constants();
+        let t = (dot as i128 * scaled.0 as i128 + (1i128 << (scaled.1 - 1))) >> scaled.1;
+        if t.unsigned_abs() >= 1 << 62 {
+            return None;
+        }
+        let g = q as i128 - law.dashpot(dot, q).expect("in range");
+        match g {
+            ..=0 => Some(None),
+            1..0x4000_0000_0000_0000 => Some(crate::contact_law::force_vector(g, d)),
+            _ => None,
+        }
+    }
+
     /// Entry by entry, the classification is the one-entry kernel's: a contact in the
-    /// series has that kernel's `q` and force vector; an entry it would refuse, or take past
-    /// the series, is marked for it; no other entry is marked.
+    /// series has that kernel's `q` and force vector (with the dashpot: its force, or none
+    /// where the dashpot pulls harder); an entry it would refuse, or take past the series or
+    /// past the lanes' ranges, is marked for it; no other entry is marked.
     #[test]
     fn entry_by_entry_the_blocks_are_the_one_entry_kernel() {
         let (lanes, laws) = laws();
-        let (mut contacts, mut scalars) = (0, 0);
+        let (mut contacts, mut scalars, mut idle) = ([0; 2], [0; 2], 0);
         blocks(|block, n, single| {
-            classify_scalar::<true>(&lanes, block, n, single);
-            for k in 0..n {
-                let p = if single { 0 } else { block.pair[k] as usize };
-                let d = [block.d[0][k], block.d[1][k], block.d[2][k]];
-                let (contact, scalar) = (block.contact >> k & 1 == 1, block.scalar >> k & 1 == 1);
-                assert!(!(contact && scalar), "entry {k} marked twice");
-                if d.iter().any(|x| x.unsigned_abs() >= 1 << 52) {
-                    assert!(scalar, "{d:?}: out of the limbs");
-                    continue;
+            for damped in [false, true] {
+                if damped {
+                    classify_scalar::<true>(&lanes, block, n, single);
+                } else {
+                    classify_scalar::<false>(&lanes, block, n, single);
                 }
-                let (s2, series) = laws[p].lane_constants();
-                let r2 = norm2(&d);
-                if r2 >= s2 {
-                    assert!(!contact && !scalar, "{d:?}: apart");
-                    continue;
+                let c = damped as usize;
+                for k in 0..n {
+                    let p = if single { 0 } else { block.pair[k] as usize };
+                    let d = [block.d[0][k], block.d[1][k], block.d[2][k]];
+                    let dv = [block.v[0][k], block.v[1][k], block.v[2][k]];
+                    let bit = |m: u64| m >> k & 1 == 1;
+                    let (contact, push, scalar) =
+                        (bit(block.contact), bit(block.push), bit(block.scalar));
+                    assert!(!(contact && scalar), "entry {k} marked twice");
+                    assert!(!push || contact, "entry {k} pushes out of contact");
+                    if d.iter().any(|x| x.unsigned_abs() >= 1 << 52) {
+                        assert!(scalar, "{d:?}: out of the limbs");
+                        continue;
+                    }
+                    let (s2, series) = laws[p].lane_constants();
+                    let r2 = norm2(&d);
+                    if r2 >= s2 {
+                        assert!(!contact && !scalar, "{d:?}: apart");
+                        continue;
+                    }
+                    let in_series = series.is_some() && s2 >> 104 == 0 && s2 - r2 <= s2 >> 6;
+                    let q = laws[p].q(r2);
+                    let force = if damped {
+                        kernel_damped_force(&laws[p], q, &d, &dv)
+                    } else {
+                        crate::contact_law::force_vector(q as i128, &d).map(Some)
+                    };
+                    if r2 << 2 < s2 || !in_series || force.is_none() {
+                        assert!(scalar, "{d:?} {dv:?}: for the one-entry path");
+                        scalars[c] += 1;
+                        continue;
+                    }
+                    assert!(contact, "{d:?}: a contact in the series");
+                    contacts[c] += 1;
+                    assert_eq!(block.q[k], q, "{d:?}");
+                    match force.flatten() {
+                        Some(f) => {
+                            assert!(push, "{d:?} {dv:?}: pushes");
+                            assert_eq!([block.f[0][k], block.f[1][k], block.f[2][k]], f);
+                        }
+                        None => {
+                            assert!(!push, "{d:?} {dv:?}: the dashpot pulls harder");
+                            idle += 1;
+                        }
+                    }
                 }
-                let in_series = series.is_some() && s2 >> 104 == 0 && s2 - r2 <= s2 >> 6;
-                if r2 << 2 < s2 || !in_series {
-                    assert!(scalar, "{d:?}: for the one-entry path");
-                    scalars += 1;
-                    continue;
-                }
-                assert!(contact, "{d:?}: a contact in the series");
-                contacts += 1;
-                let q = laws[p].q(r2);
-                assert_eq!(block.q[k], q, "{d:?}");
-                let f = crate::contact_law::force_vector(q as i128, &d).expect("in range");
-                assert_eq!([block.f[0][k], block.f[1][k], block.f[2][k]], f, "{d:?}");
             }
         });
         // The cases are all met, many times.
         assert!(
-            contacts > 10_000 && scalars > 10_000,
-            "{contacts} {scalars}"
+            contacts.iter().chain(&scalars).all(|&c| c > 5_000) && idle > 1_000,
+            "{contacts:?} {scalars:?} {idle}"
+        );
+    }
+
+    /// On a CPU with IFMA the damped lanes' force is the scalar [`damped_force`] where the
+    /// products' roundings tie or their low limbs vanish (a separation of exactly `d_min`
+    /// along an axis, `v·d` of the form `(2m + 1) 2^k`, overlaps of zero or a power of two,
+    /// laws whose `c/S²` has no low limb or a shift either side of 52) and on random ones.
+    #[test]
+    fn the_damped_lanes_round_as_the_scalar_force() {
+        if !available() {
+            return;
+        }
+        let (lanes, laws) = laws();
+        let mut rng = Stream(0x2545_f491_4f6c_dd1d);
+        let (mut pushes, mut idle, mut out, mut ties) = (0, 0, 0, [0; 2]);
+        for trial in 0..40_000 {
+            let p = trial % (CONTACTS.len() - 1);
+            let (mut q52, mut d, mut dv) = ([0u64; 8], [[0i64; 8]; 3], [[0i64; 8]; 3]);
+            for l in 0..8 {
+                let sign = |rng: &mut Stream| if rng.below(2) == 0 { 1 } else { -1 };
+                q52[l] = match rng.below(4) {
+                    0 => 0,
+                    1 => 1 << rng.below(46),
+                    _ => rng.below(1 << 46),
+                };
+                if trial % 2 == 0 {
+                    // d = ±d_min along x: v·d / 2^40 is dv_x exactly.
+                    d[0][l] = sign(&mut rng) * D;
+                    // At times v·d c/2^s a tie: (v·d) c = (2m + 1) 2^(s − 1).
+                    let (c, shift) = laws[p].dashpot_constants();
+                    let tie = (shift - 1).checked_sub(c.trailing_zeros());
+                    let k = match tie {
+                        Some(k) if k < 52 && rng.below(2) == 0 => k,
+                        _ => rng.below(52) as u32,
+                    };
+                    let m = rng.below(1 << (51 - k).min(8)) as i64;
+                    dv[0][l] = sign(&mut rng) * ((2 * m + 1) << k).min((1 << 52) - 1);
+                } else {
+                    let s = separation(&mut rng, CONTACTS[p]);
+                    for axis in 0..3 {
+                        d[axis][l] = s[axis] % (1 << 52);
+                        dv[axis][l] = velocity(&mut rng);
+                    }
+                }
+            }
+            // v·d / 2^40, clamped to the lanes' range, for the dashpot's parts alone.
+            let dot: [i64; 8] = core::array::from_fn(|l| {
+                let dot = (0..3)
+                    .map(|k| dv[k][l] as i128 * d[k][l] as i128)
+                    .sum::<i128>()
+                    >> 40;
+                dot.clamp(1 - (1 << 51), (1 << 51) - 1) as i64
+            });
+            let got = ifma::damped_lane_forces(&q52, &d, &dv, &dot, &lanes, p);
+            let (push, fits, f) = (got.push, got.fits, got.f);
+            for l in 0..8 {
+                let dl = [d[0][l], d[1][l], d[2][l]];
+                let dvl = [dv[0][l], dv[1][l], dv[2][l]];
+                let (c, shift) = laws[p].dashpot_constants();
+                let t = laws[p].scaled_dot(dot[l]);
+                if t.unsigned_abs() < 1 << 62 {
+                    assert_eq!(got.scaled[l] as i128, t, "pair {p} dot {}", dot[l]);
+                    let dash = laws[p].dashpot(dot[l], q52[l] << 12).expect("in range");
+                    assert_eq!(got.dashpot[l] as i128, dash, "pair {p} dot {}", dot[l]);
+                }
+                let rest = (dot[l].unsigned_abs() as u128 * c as u128) % (1 << shift);
+                if dot[l] < 0 && rest == 1 << (shift - 1) {
+                    ties[usize::from(shift > 52)] += 1;
+                }
+                let want = damped_force(&laws[p], q52[l] << 12, &dl, &dvl);
+                let got = (fits >> l & 1 == 1)
+                    .then(|| (push >> l & 1 == 1).then(|| [f[0][l], f[1][l], f[2][l]]));
+                assert_eq!(got, want, "pair {p} q52 {} d {dl:?} dv {dvl:?}", q52[l]);
+                match want {
+                    Some(Some(_)) => pushes += 1,
+                    Some(None) => idle += 1,
+                    None => out += 1,
+                }
+            }
+        }
+        assert!(
+            pushes > 50_000 && idle > 20_000 && out > 10_000,
+            "{pushes} {idle} {out}"
+        );
+        assert!(
+            ties[0] > 1000 && ties[1] > 1000,
+            "{ties:?} ties of a negative v·d"
         );
     }
 
@@ -504,31 +755,28 @@ mod tests {
         }
         let (lanes, _) = laws();
         blocks(|block, n, single| {
-            for forces in [false, true] {
+            for damped in [false, true] {
                 let run = |block: &mut Block, on: bool| {
                     block.q = [0; BLOCK];
                     block.f = [[0; BLOCK]; 3];
-                    if forces {
+                    if damped {
                         classify::<true>(&lanes, block, n, single, on);
                     } else {
                         classify::<false>(&lanes, block, n, single, on);
                     }
-                    let marked: Vec<usize> =
-                        (0..n).filter(|&k| block.contact >> k & 1 == 1).collect();
-                    let q: Vec<u64> = marked.iter().map(|&k| block.q[k]).collect();
-                    let f: Vec<[i64; 3]> = if forces {
-                        marked
-                            .iter()
-                            .map(|&k| [block.f[0][k], block.f[1][k], block.f[2][k]])
-                            .collect()
-                    } else {
-                        Vec::new()
-                    };
-                    (block.contact, block.scalar, q, f)
+                    let q: Vec<u64> = (0..n)
+                        .filter(|&k| block.contact >> k & 1 == 1)
+                        .map(|k| block.q[k])
+                        .collect();
+                    let f: Vec<[i64; 3]> = (0..n)
+                        .filter(|&k| block.push >> k & 1 == 1)
+                        .map(|k| [block.f[0][k], block.f[1][k], block.f[2][k]])
+                        .collect();
+                    (block.contact, block.push, block.scalar, q, f)
                 };
                 let want = run(block, false);
                 let got = run(block, true);
-                assert_eq!(got, want, "n {n} single {single} forces {forces}");
+                assert_eq!(got, want, "n {n} single {single} damped {damped}");
             }
         });
     }

@@ -1,6 +1,6 @@
-//! The one-thread force kernel by blocks of list entries: the separations of a block of
-//! particles' entries first, then their contact tests and overlap series on
-//! [`crate::lanes`], then their forces in list order. The same bits, and the same first
+//! The force kernel by blocks of list entries: the separations of a block of particles'
+//! entries first, then their contact tests, overlap series and forces on [`crate::lanes`],
+//! then the forces' sums in list order. The same bits, and the same first
 //! error, as the entry-by-entry kernel ([`super::forces_range`]): an entry the lanes do not
 //! take goes through that kernel's own code.
 
@@ -54,6 +54,7 @@ where
                 break;
             }
             let xi = pos.at(i);
+            let vi = if DAMPED { vel.at(i) } else { [Speed::ZERO; 3] };
             let ci = classes.class_of(i);
             for &e in entries {
                 let j = image::partner(e);
@@ -62,12 +63,11 @@ where
                     block.d[axis][n] = d[axis];
                 }
                 if DAMPED {
-                    // Loaded here, with the positions, rather than in the forces' pass:
-                    // the loads of a block's partners overlap, and the dashpot finds the
-                    // velocity in the block.
+                    // Loaded with the positions: the loads of a block's partners overlap.
+                    // |v| is below the speed limit, 2^61: the difference fits.
                     let vj = vel.at(j);
                     for axis in 0..3 {
-                        block.v[axis][n] = vj[axis].to_bits();
+                        block.v[axis][n] = vj[axis].to_bits() - vi[axis].to_bits();
                     }
                 }
                 block.j[n] = j as u32;
@@ -91,15 +91,10 @@ where
             i += 1;
             continue;
         }
-        // The elastic force vectors are the forces only without a dashpot.
-        if DAMPED {
-            classify::<false>(&model.lane_laws, &mut block, n, single, model.lanes);
-        } else {
-            classify::<true>(&model.lane_laws, &mut block, n, single, model.lanes);
-        }
-        // The forces: each owner's entries that are contacts or the one-entry path's, in
-        // list order (the bits of its slots).
-        let marked = block.contact | block.scalar;
+        classify::<DAMPED>(&model.lane_laws, &mut block, n, single, model.lanes);
+        // The forces: each owner's entries that push or are the one-entry path's, in list
+        // order (the bits of its slots).
+        let marked = block.push | block.scalar;
         let mut start = 0;
         for owner in first..i {
             let entries = neighbors.neighbors(owner);
@@ -114,19 +109,18 @@ where
                 let t = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
                 let k = start + t;
-                if block.contact >> k & 1 != 0 && !DAMPED {
-                    let f = [block.f[0][k], block.f[1][k], block.f[2][k]];
-                    p.add_force(block.j[k] as usize, f, sums)?;
-                } else if block.contact >> k & 1 != 0 {
+                if block.push >> k & 1 != 0 {
                     let j = block.j[k] as usize;
-                    let d = [block.d[0][k], block.d[1][k], block.d[2][k]];
-                    let vj = [block.v[0][k], block.v[1][k], block.v[2][k]];
-                    let cj = if single {
-                        0
-                    } else {
-                        block.pair[k] as usize % MAX_CLASSES
-                    };
-                    p.add_contact(model, vj, j, cj, &d, block.q[k], sums)?;
+                    if DAMPED {
+                        let cj = if single {
+                            0
+                        } else {
+                            block.pair[k] as usize % MAX_CLASSES
+                        };
+                        p.add_damp(model, j, cj, sums)?;
+                    }
+                    let f = [block.f[0][k], block.f[1][k], block.f[2][k]];
+                    p.add_force(j, f, sums)?;
                 } else {
                     p.add_entry(model, classes, pos, vel, entries[t], sums)?;
                 }

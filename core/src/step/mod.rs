@@ -408,52 +408,41 @@ impl<const DAMPED: bool> Particle<DAMPED> {
             });
         }
         let q = model.pair_law[self.ci][cj].q(r2);
-        let vj = if DAMPED {
-            vel.at(j).map(|v| v.to_bits())
-        } else {
-            [0; 3]
-        };
-        self.add_contact(model, vj, j, cj, &d, q, sums)
-    }
-
-    /// Adds the force of a contact with `j` (class `cj`, velocity `vj` raw, read only when
-    /// damped) at separation `d` and overlap `q` (Q.64, [`contact_law`]).
-    #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
-    pub(crate) fn add_contact<S>(
-        &mut self,
-        model: &Model,
-        vj: [i64; 3],
-        j: usize,
-        cj: usize,
-        d: &[i64; 3],
-        q: u64,
-        sums: &mut S,
-    ) -> Result<(), Error>
-    where
-        S: ForceSums + ?Sized,
-    {
         let i = self.i;
         let mut g = q as i128;
         if DAMPED {
             let law = &model.pair_law[self.ci][cj];
             // |v| <= speed limit < 2^61, so differences fit an i64 and each product is a
             // single 64x64 multiply.
+            let vj = vel.at(j);
             let mut dot = 0i128;
             for k in 0..3 {
-                dot += (vj[k] - self.vi[k]) as i128 * d[k] as i128;
+                dot += (vj[k].to_bits() - self.vi[k]) as i128 * d[k] as i128;
             }
             let dot = i64::try_from(dot >> LENGTH_FRAC).map_err(|_| overflow("normal speed", i))?;
             g -= law.dashpot(dot, q).ok_or(overflow("dashpot force", i))?;
             if g <= 0 {
                 return Ok(());
             }
-            let b = model.damp_pair[self.ci][cj];
-            self.bi += b;
-            sums.add_damp(j, b)?;
+            self.add_damp(model, j, cj, sums)?;
         }
-        let fv = contact_law::force_vector(g, d).ok_or(overflow("contact force", i))?;
+        let fv = contact_law::force_vector(g, &d).ok_or(overflow("contact force", i))?;
         self.add_force(j, fv, sums)
+    }
+
+    /// Adds a pushing damped contact's dashpot term (with `j`, class `cj`) to both sums of
+    /// the implicit divisor.
+    #[inline(always)]
+    pub(crate) fn add_damp<S: ForceSums + ?Sized>(
+        &mut self,
+        model: &Model,
+        j: usize,
+        cj: usize,
+        sums: &mut S,
+    ) -> Result<(), Error> {
+        let b = model.damp_pair[self.ci][cj];
+        self.bi += b;
+        sums.add_damp(j, b)
     }
 
     /// Adds a contact's force on `j`, `fv`, to `j`'s sums and its opposite to this
