@@ -310,6 +310,7 @@ impl Model {
                         "at most ~2^44 per (R_i + R_j)^2 of each pair, reduced",
                     ))?;
                 m.lane_laws.set(a * MAX_CLASSES + b, &m.pair_law[a][b]);
+                m.lane_laws.set_radius(a, m.radius[a]);
                 // Summed in a fixed order so the table is exactly symmetric.
                 let (lo, hi) = if a <= b { (ma, mb) } else { (mb, ma) };
                 m.damp_pair[a][b] = term(m.coef_pair[a][b], &[lo, hi])?;

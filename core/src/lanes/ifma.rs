@@ -7,7 +7,12 @@
 
 use super::{
     Block, Drift, LaneLaws, BLOCK, DOT_RANGE, DRIFT_GROUP, G_RANGE, KICK_GROUP, LANES, NO_LANE,
+    PACKED_FIELD,
 };
+use crate::model::MAX_CLASSES;
+
+// The radii's permutes read sixteen classes from two vectors.
+const _: () = assert!(MAX_CLASSES == 16);
 use crate::contact_law::{LIMB, SERIES, SERIES_RANGE};
 use crate::pair::norm2;
 use crate::units::LENGTH_FRAC;
@@ -323,10 +328,11 @@ pub(super) fn damped_lane_forces(
     // eight-element arrays of 64-bit integers.
     unsafe {
         let load = |a: &[i64; 8]| _mm512_loadu_si512(a.as_ptr().cast());
+        let packed = laws.packed[pair];
         let pair = Dashpot {
-            coef_hi: _mm512_set1_epi64(laws.coef_hi[pair] as i64),
+            coef_hi: _mm512_set1_epi64((packed >> (2 * PACKED_FIELD)) as i64),
             coef_lo: _mm512_set1_epi64(laws.coef_lo[pair] as i64),
-            shift: _mm512_set1_epi64(laws.coef_shift[pair] as i64),
+            shift: _mm512_set1_epi64((packed >> PACKED_FIELD & 0xff) as i64),
         };
         let dl = [load(&d[0]), load(&d[1]), load(&d[2])];
         let a = dl.map(|x| _mm512_abs_epi64(x));
@@ -357,17 +363,23 @@ fn classify_lanes<const DAMPED: bool>(laws: &LaneLaws, block: &mut Block, n: usi
     let last_pre = _mm512_set1_epi64(LIMB as i64 - 1);
     let c = SERIES.map(|c| _mm512_set1_epi64(c as i64));
     let pair0 = |t: &[u64]| _mm512_set1_epi64(t[0] as i64);
-    let (mut s2h, mut s2l, mut pre, mut inv) = (
+    let (mut s2h, mut s2l, mut packed, mut inv, mut coef_lo) = (
         pair0(&laws.s2_hi),
         pair0(&laws.s2_lo),
-        pair0(&laws.pre),
+        pair0(&laws.packed),
         pair0(&laws.inv),
+        pair0(&laws.coef_lo),
     );
-    let mut dashpot = Dashpot {
-        coef_hi: pair0(&laws.coef_hi),
-        coef_lo: pair0(&laws.coef_lo),
-        shift: pair0(&laws.coef_shift),
+    // S² of 2^104 or more: the pair's every entry goes to the one-entry path.
+    let mut huge = _mm512_cmpge_epu64_mask(s2h, unit);
+    // SAFETY: `radius` holds 16 u64: two vectors of eight (unaligned).
+    let (radius_lo, radius_hi) = unsafe {
+        (
+            _mm512_loadu_si512(laws.radius.as_ptr().cast()),
+            _mm512_loadu_si512(laws.radius.as_ptr().add(8).cast()),
+        )
     };
+    let class_mask = _mm512_set1_epi64(MAX_CLASSES as i64 - 1);
     let _ = NO_LANE;
     let (mut contacts, mut pushes, mut scalars) = (0u64, 0u64, 0u64);
     for g in 0..n.div_ceil(LANES) {
@@ -385,26 +397,45 @@ fn classify_lanes<const DAMPED: bool>(laws: &LaneLaws, block: &mut Block, n: usi
             // SAFETY: every pair index is below MAX_CLASSES², the tables' length (the
             // kernel writes `ci · MAX_CLASSES + cj` with both classes below MAX_CLASSES).
             unsafe {
-                s2h = _mm512_i32gather_epi64::<8>(idx, laws.s2_hi.as_ptr().cast());
-                s2l = _mm512_i32gather_epi64::<8>(idx, laws.s2_lo.as_ptr().cast());
-                pre = _mm512_i32gather_epi64::<8>(idx, laws.pre.as_ptr().cast());
+                packed = _mm512_i32gather_epi64::<8>(idx, laws.packed.as_ptr().cast());
                 inv = _mm512_i32gather_epi64::<8>(idx, laws.inv.as_ptr().cast());
                 if DAMPED {
-                    dashpot = Dashpot {
-                        coef_hi: _mm512_i32gather_epi64::<8>(idx, laws.coef_hi.as_ptr().cast()),
-                        coef_lo: _mm512_i32gather_epi64::<8>(idx, laws.coef_lo.as_ptr().cast()),
-                        shift: _mm512_i32gather_epi64::<8>(idx, laws.coef_shift.as_ptr().cast()),
-                    };
+                    coef_lo = _mm512_i32gather_epi64::<8>(idx, laws.coef_lo.as_ptr().cast());
                 }
             }
+            // S = R_i + R_j, each radius by a permute of the class's; S² in two limbs.
+            let classes = _mm512_cvtepu32_epi64(idx);
+            let ci = _mm512_srli_epi64::<{ MAX_CLASSES.trailing_zeros() }>(classes);
+            let cj = _mm512_and_si512(classes, class_mask);
+            let s = _mm512_add_epi64(
+                _mm512_permutex2var_epi64(radius_lo, ci, radius_hi),
+                _mm512_permutex2var_epi64(radius_lo, cj, radius_hi),
+            );
+            huge = _mm512_cmpge_epu64_mask(s, unit);
+            let (l, h) = (
+                _mm512_madd52lo_epu64(zero, s, s),
+                _mm512_madd52hi_epu64(zero, s, s),
+            );
+            (s2h, s2l) = (
+                _mm512_add_epi64(h, _mm512_srli_epi64::<52>(l)),
+                _mm512_and_si512(l, low),
+            );
         }
+        let field = _mm512_set1_epi64((1 << PACKED_FIELD) - 1);
+        let pre = _mm512_and_si512(packed, field);
+        let dashpot = Dashpot {
+            coef_hi: _mm512_srli_epi64::<{ 2 * PACKED_FIELD }>(packed),
+            coef_lo,
+            shift: _mm512_and_si512(_mm512_srli_epi64::<PACKED_FIELD>(packed), field),
+        };
         let (ax, ay, az) = (
             _mm512_abs_epi64(dx),
             _mm512_abs_epi64(dy),
             _mm512_abs_epi64(dz),
         );
         // A separation of 2^52 or more leaves the limbs: the one-entry path.
-        let big = _mm512_cmpge_epu64_mask(_mm512_or_si512(_mm512_or_si512(ax, ay), az), unit);
+        let big =
+            _mm512_cmpge_epu64_mask(_mm512_or_si512(_mm512_or_si512(ax, ay), az), unit) | huge;
         // r² = hi · 2^52 + lo, exactly.
         let lo = _mm512_madd52lo_epu64(
             _mm512_madd52lo_epu64(_mm512_madd52lo_epu64(zero, ax, ax), ay, ay),

@@ -51,30 +51,33 @@ pub(crate) struct LaneLaws {
     s2_hi: [u64; MAX_CLASSES * MAX_CLASSES],
     /// The low 52 bits of `S²`.
     s2_lo: [u64; MAX_CLASSES * MAX_CLASSES],
-    /// The series' shift of `S² − r²` ([`NO_LANE`]: the pair takes the one-entry path).
-    pre: [u64; MAX_CLASSES * MAX_CLASSES],
+    /// Each class's radius (raw Length): with several classes the lanes take a pair's `S` as
+    /// the sum of two (a permute each, where a gather of `S²`'s two limbs would take two).
+    radius: [u64; MAX_CLASSES],
+    /// Bits 0..8: the series' shift of `S² − r²` ([`NO_LANE`]: the pair takes the one-entry
+    /// path); bits 8..16: the dashpot's shift; bits 16..: `c/S²` above its low 52 bits
+    /// ([`PairLaw::dashpot_constants`]). One gather for the three.
+    packed: [u64; MAX_CLASSES * MAX_CLASSES],
     /// The series' `2^(51 + L) / S²`.
     inv: [u64; MAX_CLASSES * MAX_CLASSES],
-    /// The dashpot's normalised `c/S²` above its low 52 bits ...
-    coef_hi: [u64; MAX_CLASSES * MAX_CLASSES],
-    /// ... its low 52 bits ...
+    /// The low 52 bits of the dashpot's `c/S²`.
     coef_lo: [u64; MAX_CLASSES * MAX_CLASSES],
-    /// ... and its shift ([`PairLaw::dashpot_constants`]).
-    coef_shift: [u64; MAX_CLASSES * MAX_CLASSES],
     /// The laws themselves: the entry-by-entry function's dashpot.
     law: [PairLaw; MAX_CLASSES * MAX_CLASSES],
 }
+
+/// Bits of each field below [`LaneLaws::packed`]'s last.
+const PACKED_FIELD: u32 = 8;
 
 impl Default for LaneLaws {
     fn default() -> Self {
         LaneLaws {
             s2_hi: [0; MAX_CLASSES * MAX_CLASSES],
             s2_lo: [0; MAX_CLASSES * MAX_CLASSES],
-            pre: [NO_LANE; MAX_CLASSES * MAX_CLASSES],
+            radius: [0; MAX_CLASSES],
+            packed: [NO_LANE | 1 << PACKED_FIELD; MAX_CLASSES * MAX_CLASSES],
             inv: [0; MAX_CLASSES * MAX_CLASSES],
-            coef_hi: [0; MAX_CLASSES * MAX_CLASSES],
             coef_lo: [0; MAX_CLASSES * MAX_CLASSES],
-            coef_shift: [1; MAX_CLASSES * MAX_CLASSES],
             law: [PairLaw::default(); MAX_CLASSES * MAX_CLASSES],
         }
     }
@@ -92,12 +95,23 @@ impl LaneLaws {
             Some((pre, inv)) if s2 >> 104 == 0 && shift <= MAX_DASHPOT_SHIFT => (pre as u64, inv),
             _ => (NO_LANE, 0),
         };
-        self.pre[index] = pre;
+        // A shift is below 2^7 (at most the 128 bits of S² less two).
+        self.packed[index] =
+            pre | (shift as u64) << PACKED_FIELD | (coef as u64 >> LIMB) << (2 * PACKED_FIELD);
         self.inv[index] = inv;
-        self.coef_hi[index] = coef as u64 >> LIMB;
         self.coef_lo[index] = coef as u64 & LOW as u64;
-        self.coef_shift[index] = shift as u64;
         self.law[index] = *law;
+    }
+
+    /// Sets class `class`'s radius (raw Length, positive): every pair's `S` must be the sum of
+    /// its two classes' radii.
+    pub(crate) fn set_radius(&mut self, class: usize, radius: i64) {
+        self.radius[class] = radius as u64;
+    }
+
+    /// The series' shift of pair `index`.
+    fn pre(&self, index: usize) -> u64 {
+        self.packed[index] & ((1 << PACKED_FIELD) - 1)
     }
 }
 
@@ -296,19 +310,25 @@ pub(crate) fn classify_scalar<const DAMPED: bool>(
             block.scalar |= bit;
             continue;
         }
-        let r2 = norm2(&d);
         let s2 = ((laws.s2_hi[p] as u128) << LIMB) | laws.s2_lo[p] as u128;
+        // A pair of `S` past the limbs: every entry takes the one-entry path.
+        if s2 >> (2 * LIMB) != 0 {
+            block.scalar |= bit;
+            continue;
+        }
+        let r2 = norm2(&d);
         if r2 >= s2 {
             continue;
         }
         let eps = s2 - r2;
         // Past the series (and so past half the contact distance, 4 r² < S², which the
         // one-entry path refuses), or no series.
-        if laws.pre[p] == NO_LANE || eps > s2 >> SERIES_RANGE {
+        let pre = laws.pre(p);
+        if pre == NO_LANE || eps > s2 >> SERIES_RANGE {
             block.scalar |= bit;
             continue;
         }
-        let q = series((eps >> laws.pre[p]) as u64, laws.inv[p]) << (64 - LIMB);
+        let q = series((eps >> pre) as u64, laws.inv[p]) << (64 - LIMB);
         let f = if DAMPED {
             let dv = [block.v[0][k], block.v[1][k], block.v[2][k]];
             match damped_force(&laws.law[p], q, &d, &dv) {
@@ -357,22 +377,57 @@ mod tests {
 
     const D: i64 = 1 << LENGTH_FRAC;
 
-    /// Contact distances (raw) of the test's class pairs: host-like sizes, the series'
-    /// smallest and past the lanes' largest `S²` (those two take the one-entry path).
-    const CONTACTS: [i64; 8] = [
+    /// The test's classes' radii (raw): host-like sizes, the series' smallest pair's, the
+    /// largest a model takes (4096 d_min).
+    const RADII: [i64; 7] = [
+        D / 2,
         D,
-        D * 3 / 2,
-        5 * D,
-        3 * D + 7,
-        16 * D + 12345,
-        D,
-        1 << 26,
-        1 << 53,
+        9 * D / 2,
+        3 * D / 2 + 7,
+        8 * D + 12345,
+        1 << 25,
+        1 << 52,
     ];
 
+    /// The test's class pairs.
+    const PAIRS: [(usize, usize); 8] = [
+        (0, 0),
+        (0, 1),
+        (0, 2),
+        (3, 3),
+        (4, 4),
+        (1, 1),
+        (5, 5),
+        (6, 6),
+    ];
+
+    /// Their contact distances (raw): host-like sizes, powers of two, the series' smallest
+    /// and past the lanes' largest `S` (those two take the one-entry path).
+    const CONTACTS: [i64; 8] = {
+        let mut s = [0; 8];
+        let mut p = 0;
+        while p < 8 {
+            s[p] = RADII[PAIRS[p].0] + RADII[PAIRS[p].1];
+            p += 1;
+        }
+        s
+    };
+
+    /// Pair `p`'s index in the tables.
+    fn index(p: usize) -> usize {
+        PAIRS[p].0 * MAX_CLASSES + PAIRS[p].1
+    }
+
+    /// The test pair of a table index.
+    fn pair_of(table_index: u32) -> usize {
+        (0..PAIRS.len())
+            .find(|&p| index(p) == table_index as usize)
+            .expect("a test pair")
+    }
+
     /// Their dashpot coefficients (raw Q32.32): host-like ones (shifts 46, 49, 52), weak
-    /// ones (shifts 79, 53), powers of two at a power of two `S²` (`c/S²` without a low limb,
-    /// shifts 46 and 63), a strong one at a small pair (shift 10).
+    /// ones (shifts 79, 53), a power of two at a power of two `S²` (`c/S²` without a low
+    /// limb, shifts 46 and 65), a strong one at a small pair (shift 10).
     const COEFS: [i64; 8] = [
         1 << 32,
         1_288_490_189,
@@ -389,7 +444,10 @@ mod tests {
         let laws: [PairLaw; CONTACTS.len()] =
             core::array::from_fn(|p| PairLaw::new(CONTACTS[p], COEFS[p]).expect("law"));
         for (p, law) in laws.iter().enumerate() {
-            lanes.set(p, law);
+            lanes.set(index(p), law);
+        }
+        for (c, &r) in RADII.iter().enumerate() {
+            lanes.set_radius(c, r);
         }
         (lanes, laws)
     }
@@ -520,7 +578,7 @@ mod tests {
                     block.d[axis][k] = d[axis];
                     block.v[axis][k] = velocity(&mut rng);
                 }
-                block.pair[k] = p as u32;
+                block.pair[k] = index(p) as u32;
             }
             each(&mut block, n, single);
         }
@@ -569,7 +627,7 @@ mod tests {
                 }
                 let c = damped as usize;
                 for k in 0..n {
-                    let p = if single { 0 } else { block.pair[k] as usize };
+                    let p = if single { 0 } else { pair_of(block.pair[k]) };
                     let d = [block.d[0][k], block.d[1][k], block.d[2][k]];
                     let dv = [block.v[0][k], block.v[1][k], block.v[2][k]];
                     let bit = |m: u64| m >> k & 1 == 1;
@@ -577,17 +635,17 @@ mod tests {
                         (bit(block.contact), bit(block.push), bit(block.scalar));
                     assert!(!(contact && scalar), "entry {k} marked twice");
                     assert!(!push || contact, "entry {k} pushes out of contact");
-                    if d.iter().any(|x| x.unsigned_abs() >= 1 << 52) {
+                    let (s2, series) = laws[p].lane_constants();
+                    if d.iter().any(|x| x.unsigned_abs() >= 1 << 52) || s2 >> 104 != 0 {
                         assert!(scalar, "{d:?}: out of the limbs");
                         continue;
                     }
-                    let (s2, series) = laws[p].lane_constants();
                     let r2 = norm2(&d);
                     if r2 >= s2 {
                         assert!(!contact && !scalar, "{d:?}: apart");
                         continue;
                     }
-                    let in_series = series.is_some() && s2 >> 104 == 0 && s2 - r2 <= s2 >> 6;
+                    let in_series = series.is_some() && s2 - r2 <= s2 >> 6;
                     let q = laws[p].q(r2);
                     let force = if damped {
                         kernel_damped_force(&laws[p], q, &d, &dv)
@@ -672,7 +730,7 @@ mod tests {
                     >> 40;
                 dot.clamp(1 - (1 << 51), (1 << 51) - 1) as i64
             });
-            let got = ifma::damped_lane_forces(&q52, &d, &dv, &dot, &lanes, p);
+            let got = ifma::damped_lane_forces(&q52, &d, &dv, &dot, &lanes, index(p));
             let (push, fits, f) = (got.push, got.fits, got.f);
             for l in 0..8 {
                 let dl = [d[0][l], d[1][l], d[2][l]];
