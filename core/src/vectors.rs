@@ -9,6 +9,11 @@ pub trait Vectors<T> {
     fn count(&self) -> usize;
     /// The vector of particle `i`; panics when `i` is out of range, as slice indexing does.
     fn at(&self, i: usize) -> [T; 3];
+
+    /// The vectors as one slice, where they are one (the kick's lanes take whole slices).
+    fn as_slice(&self) -> Option<&[[T; 3]]> {
+        None
+    }
 }
 
 /// Per-particle 3-vectors that the kernels also write.
@@ -31,6 +36,10 @@ impl<T: Copy> Vectors<T> for [[T; 3]] {
     #[inline(always)]
     fn at(&self, i: usize) -> [T; 3] {
         self[i]
+    }
+    #[inline(always)]
+    fn as_slice(&self) -> Option<&[[T; 3]]> {
+        Some(self)
     }
 }
 

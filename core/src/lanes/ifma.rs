@@ -1,5 +1,6 @@
 //! The lanes on AVX-512F and IFMA (`vpmadd52luq`, `vpmadd52huq`: 52 × 52-bit products, low
-//! and high halves): the force kernel's contact tests, the drift and FIRE's mixing kick; and
+//! and high halves): the force kernel's contact tests, a dynamic step's kick, the drift and
+//! FIRE's mixing kick; and
 //! the blocked kernel's prefetch hint. The only `unsafe` code of the crate: the feature test's `xgetbv`,
 //! the calls into the `target_feature` functions, their loads, gathers and stores, each on
 //! memory of a reference it is given, and `prefetcht0`.
@@ -122,22 +123,23 @@ fn low_limb() -> __m512i {
     _mm512_set1_epi64(((1u64 << LIMB) - 1) as i64)
 }
 
-/// A pair's dashpot constants as the lanes read them: `c/S²`'s two limbs and its shift.
+/// A factor below 2^63 in two limbs and a shift, per lane: a pair's dashpot constants
+/// (`c/S²` and its shift), or a kick's damping reciprocal (`2^62 / (1 + b)`, shift 62).
 #[derive(Clone, Copy)]
-struct Dashpot {
+struct Scale {
     coef_hi: __m512i,
     coef_lo: __m512i,
     shift: __m512i,
 }
 
-/// `round(dot · c / 2^s)` to nearest with ties towards +∞ (the scalar `scaled_dot`) as a
-/// magnitude, for `|dot|` (`abs`, below 2^51; `negative` its sign) and `c` below 2^63, `s`
-/// from 1 to 115; and whether it is below 2^62. With `|dot| c = M 2^52 + lo`: for `s ≤ 52`,
+/// `round(x · c / 2^s)` to nearest with ties towards +∞ (the scalar `mul_round`, as
+/// `scaled_dot` uses it) as a magnitude, for `|x|` (`abs`, below 2^52; `negative` its sign)
+/// and `c` below 2^63, `s` from 1 to 115; and whether it is below 2^62. With `|dot| c = M 2^52 + lo`: for `s ≤ 52`,
 /// `M 2^(52 − s) + ((lo + 2^(s−1) − neg) >> s)`; beyond, `(M + 2^(s−53) − (lo = 0 and
 /// neg)) >> (s − 52)` (the floor of a floor).
 #[inline]
 #[target_feature(enable = "avx512f,avx512ifma")]
-fn scaled_dot(abs: __m512i, negative: __mmask8, p: Dashpot) -> (__m512i, __mmask8) {
+fn scaled(abs: __m512i, negative: __mmask8, p: Scale) -> (__m512i, __mmask8) {
     let zero = _mm512_setzero_si512();
     let one = _mm512_set1_epi64(1);
     let limb = _mm512_set1_epi64(LIMB as i64);
@@ -170,6 +172,31 @@ fn scaled_dot(abs: __m512i, negative: __mmask8, p: Dashpot) -> (__m512i, __mmask
     let t = _mm512_mask_mov_epi64(narrow, wide, wide_t);
     let fits = (narrow_fits | wide) & _mm512_cmplt_epu64_mask(t, _mm512_set1_epi64(1 << G_RANGE));
     (t, fits)
+}
+
+/// `round(x · c / 2^S)` to nearest with ties towards +∞ as a magnitude, for `|x|` (`abs`,
+/// below 2^52; `negative` its sign), `c` from 0 to 2^62 and a fixed `S` from 53 to 115:
+/// [`scaled`]'s wide case, `(M + 2^(S−53) − (lo = 0 and neg)) >> (S − 52)` with
+/// `|x| c = M 2^52 + lo`.
+#[inline]
+#[target_feature(enable = "avx512f,avx512ifma")]
+fn scaled_down<const S: u32>(abs: __m512i, negative: __mmask8, c: __m512i) -> __m512i {
+    const { assert!(S > 52 && S <= 115) };
+    let zero = _mm512_setzero_si512();
+    let (hi, lo) = (_mm512_srli_epi64::<52>(c), _mm512_and_si512(c, low_limb()));
+    let low = _mm512_madd52lo_epu64(zero, abs, lo);
+    let m = _mm512_add_epi64(
+        _mm512_madd52lo_epu64(_mm512_madd52hi_epu64(zero, abs, lo), abs, hi),
+        _mm512_slli_epi64::<52>(_mm512_madd52hi_epu64(zero, abs, hi)),
+    );
+    let up = _mm512_add_epi64(m, _mm512_set1_epi64(1 << (S - 53)));
+    let up = _mm512_mask_sub_epi64(
+        up,
+        _mm512_cmpeq_epi64_mask(low, zero) & negative,
+        up,
+        _mm512_set1_epi64(1),
+    );
+    _mm512_srl_epi64(up, _mm_set_epi64x(0, (S - 52) as i64))
 }
 
 /// The dashpot `t + ⌊t v / 2^64⌋` of [`crate::contact_law::PairLaw::dashpot`], signed, for
@@ -252,7 +279,7 @@ fn damped_forces(
     d: [__m512i; 3],
     a: [__m512i; 3],
     dv: [__m512i; 3],
-    pair: Dashpot,
+    pair: Scale,
 ) -> (__mmask8, __mmask8, [__m512i; 3]) {
     let zero = _mm512_setzero_si512();
     // v·d = sh 2^52 + sl, exactly, from the magnitudes' limb products and their signs.
@@ -277,7 +304,7 @@ fn damped_forces(
     let dot_abs = _mm512_abs_epi64(dot);
     fits &= _mm512_cmplt_epu64_mask(dot_abs, _mm512_set1_epi64(1 << DOT_RANGE));
     let negative = _mm512_cmplt_epi64_mask(dot, zero);
-    let (t, t_fits) = scaled_dot(dot_abs, negative, pair);
+    let (t, t_fits) = scaled(dot_abs, negative, pair);
     fits &= t_fits;
     let dash = dashpot(t, negative, q52);
     // G = q − dashpot: a force where the spring pushes harder than the dashpot pulls.
@@ -299,13 +326,13 @@ pub(super) struct DampedLanes {
     pub(super) fits: u8,
     /// The forces, by axis.
     pub(super) f: [[i64; 8]; 3],
-    /// [`scaled_dot`] of `dot`, signed (where it fits).
+    /// [`scaled`] of `dot`, signed (where it fits).
     pub(super) scaled: [i64; 8],
     /// [`dashpot`] of it and `q52`.
     pub(super) dashpot: [i64; 8],
 }
 
-/// [`damped_forces`] of eight lanes of pair `pair`, and [`scaled_dot`] and [`dashpot`] of
+/// [`damped_forces`] of eight lanes of pair `pair`, and [`scaled`] and [`dashpot`] of
 /// `dot` (below 2^51) and `q52`, for the tests; `available()` must hold.
 #[cfg(test)]
 pub(super) fn damped_lane_forces(
@@ -329,7 +356,7 @@ pub(super) fn damped_lane_forces(
     unsafe {
         let load = |a: &[i64; 8]| _mm512_loadu_si512(a.as_ptr().cast());
         let packed = laws.packed[pair];
-        let pair = Dashpot {
+        let pair = Scale {
             coef_hi: _mm512_set1_epi64((packed >> (2 * PACKED_FIELD)) as i64),
             coef_lo: _mm512_set1_epi64(laws.coef_lo[pair] as i64),
             shift: _mm512_set1_epi64((packed >> PACKED_FIELD & 0xff) as i64),
@@ -345,7 +372,7 @@ pub(super) fn damped_lane_forces(
         (out.push, out.fits) = (push, fits);
         let dot = load(dot);
         let negative = _mm512_cmplt_epi64_mask(dot, _mm512_setzero_si512());
-        let (t, _) = scaled_dot(_mm512_abs_epi64(dot), negative, pair);
+        let (t, _) = scaled(_mm512_abs_epi64(dot), negative, pair);
         _mm512_storeu_si512(out.scaled.as_mut_ptr().cast(), signed(t, negative));
         let dash = dashpot(t, negative, q);
         _mm512_storeu_si512(out.dashpot.as_mut_ptr().cast(), dash);
@@ -423,7 +450,7 @@ fn classify_lanes<const DAMPED: bool>(laws: &LaneLaws, block: &mut Block, n: usi
         }
         let field = _mm512_set1_epi64((1 << PACKED_FIELD) - 1);
         let pre = _mm512_and_si512(packed, field);
-        let dashpot = Dashpot {
+        let dashpot = Scale {
             coef_hi: _mm512_srli_epi64::<{ 2 * PACKED_FIELD }>(packed),
             coef_lo,
             shift: _mm512_and_si512(_mm512_srli_epi64::<PACKED_FIELD>(packed), field),
@@ -450,6 +477,11 @@ fn classify_lanes<const DAMPED: bool>(laws: &LaneLaws, block: &mut Block, n: usi
         let hi = _mm512_add_epi64(hi, _mm512_srli_epi64::<52>(lo));
         let lo = _mm512_and_si512(lo, low);
         let contact = less(hi, lo, s2h, s2l);
+        if contact == 0 {
+            // No contact (most groups of a gas): nothing more to compute, q and f unread.
+            scalars |= (big as u64) << o;
+            continue;
+        }
         // ε = S² − r² in two limbs (for the lanes in contact).
         let el = _mm512_sub_epi64(s2l, lo);
         let borrow = _mm512_cmplt_epi64_mask(el, zero);
@@ -642,6 +674,100 @@ fn drift_lanes<const BACK: bool>(
         k += DRIFT_GROUP;
     }
     (k, moved)
+}
+
+/// [`super::kicked_velocities`]: `available()` must hold (see above).
+#[inline]
+pub(super) fn kicked_velocities<const DAMPED: bool>(
+    f: &[[i64; 3]; DRIFT_GROUP],
+    v: &[[Speed; 3]; DRIFT_GROUP],
+    class: &[i64; DRIFT_GROUP],
+    kick: &[i64; MAX_CLASSES],
+    rec: &[i64; DRIFT_GROUP],
+    gravity: i64,
+    limit: u64,
+) -> Option<[[i64; 3]; DRIFT_GROUP]> {
+    if gravity.unsigned_abs() >= 1 << 61 || limit >= 1 << 62 {
+        return None;
+    }
+    let mut out = [[0i64; 3]; DRIFT_GROUP];
+    // SAFETY: the CPU has AVX-512F and IFMA (see above).
+    let fits = unsafe { kicked_lanes::<DAMPED>(f, v, class, kick, rec, gravity, limit, &mut out) };
+    fits.then_some(out)
+}
+
+/// The scalar kick of a dynamic step without drag, per coordinate in sign and magnitude:
+/// `dv = round(f k / 2^52)` (`k` the class's `dt/m`), the weight's kick added to z, then
+/// when `DAMPED` `round(dv rec / 2^62)` (the implicit dashpot's divisor; `rec = 2^62`, the
+/// identity, without contacts), and `v + dv` within the speed limit. Writes `out` and
+/// returns whether every coordinate was in the lanes' ranges and the scalar's.
+#[allow(clippy::too_many_arguments)]
+#[target_feature(enable = "avx512f,avx512ifma")]
+fn kicked_lanes<const DAMPED: bool>(
+    f: &[[i64; 3]; DRIFT_GROUP],
+    v: &[[Speed; 3]; DRIFT_GROUP],
+    class: &[i64; DRIFT_GROUP],
+    kick: &[i64; MAX_CLASSES],
+    rec: &[i64; DRIFT_GROUP],
+    gravity: i64,
+    limit: u64,
+    out: &mut [[i64; 3]; DRIFT_GROUP],
+) -> bool {
+    // The particle of each of a vector's eight coordinates, and the vector's z coordinates.
+    const OWNER: [[i64; 8]; 3] = [
+        [0, 0, 0, 1, 1, 1, 2, 2],
+        [2, 3, 3, 3, 4, 4, 4, 5],
+        [5, 5, 6, 6, 6, 7, 7, 7],
+    ];
+    const Z: [__mmask8; 3] = [0x24, 0x49, 0x92];
+    let zero = _mm512_setzero_si512();
+    let low = low_limb();
+    let limb = _mm512_set1_epi64(1 << LIMB);
+    let load = |p: *const i64| {
+        // SAFETY: every pointer below is to eight i64 of an array handed in (unaligned).
+        unsafe { _mm512_loadu_si512(p.cast()) }
+    };
+    let (classes, recs) = (load(class.as_ptr()), load(rec.as_ptr()));
+    let (kick_lo, kick_hi) = (load(kick.as_ptr()), load(kick[8..].as_ptr()));
+    let (limit_v, gravity) = (_mm512_set1_epi64(limit as i64), _mm512_set1_epi64(gravity));
+    let (f_at, v_at) = (f.as_ptr().cast::<i64>(), v.as_ptr().cast::<i64>());
+    let mut bad: __mmask8 = 0;
+    for r in 0..3 {
+        let owner = load(OWNER[r].as_ptr());
+        // SAFETY: `f` and `v` hold 24 i64 each (`Speed` is transparent over i64); vector
+        // `r < 3` is eight of them.
+        let (fv, vv) = unsafe { (load(f_at.add(8 * r)), load(v_at.add(8 * r))) };
+        let kv =
+            _mm512_permutex2var_epi64(kick_lo, _mm512_permutexvar_epi64(owner, classes), kick_hi);
+        let a = _mm512_abs_epi64(fv);
+        let neg = _mm512_cmplt_epi64_mask(fv, zero);
+        bad |= _mm512_cmpge_epu64_mask(a, limb) | _mm512_cmplt_epi64_mask(kv, zero);
+        let [l0, h0, l1, h1] =
+            limb_products(a, _mm512_and_si512(kv, low), _mm512_srli_epi64::<52>(kv));
+        let r1 = _mm512_add_epi64(
+            _mm512_add_epi64(h0, l1),
+            _mm512_add_epi64(
+                _mm512_slli_epi64::<52>(h1),
+                _mm512_srli_epi64::<52>(_mm512_add_epi64(l0, rounding_half::<52>(neg))),
+            ),
+        );
+        bad |= _mm512_cmpge_epu64_mask(r1, _mm512_set1_epi64(1 << 62));
+        let mut dv = signed(r1, neg);
+        dv = _mm512_mask_add_epi64(dv, Z[r], dv, gravity);
+        if DAMPED {
+            let (da, dn) = (_mm512_abs_epi64(dv), _mm512_cmplt_epi64_mask(dv, zero));
+            bad |= _mm512_cmpge_epu64_mask(da, limb);
+            let rv = _mm512_permutexvar_epi64(owner, recs);
+            let q = scaled_down::<{ crate::units::RECIP_FRAC }>(da, dn, rv);
+            dv = signed(q, dn);
+        }
+        bad |= _mm512_cmpge_epu64_mask(_mm512_abs_epi64(vv), _mm512_set1_epi64(1 << 62));
+        let nv = _mm512_add_epi64(vv, dv);
+        bad |= _mm512_cmpgt_epu64_mask(_mm512_abs_epi64(nv), limit_v);
+        // SAFETY: `out` holds 24 i64; vector `r < 3` writes eight of them (unaligned).
+        unsafe { _mm512_storeu_si512(out.as_mut_ptr().cast::<i64>().add(8 * r).cast(), nv) };
+    }
+    bad == 0
 }
 
 /// [`super::mixed_velocities`]: `available()` must hold (see above).

@@ -1,6 +1,6 @@
 //! The force kernel's contact test, overlap series and force for eight list entries at once,
-//! and the drift and FIRE's mixing kick of eight particles at once, on AVX-512 IFMA lanes
-//! where the CPU has them, with the same bits as the scalar paths.
+//! and a dynamic step's kick, the drift and FIRE's mixing kick of eight particles at once, on
+//! AVX-512 IFMA lanes where the CPU has them, with the same bits as the scalar paths.
 //!
 //! The force kernel ([`crate::step`]) takes a particle block's list entries in
 //! three passes: their separations (scalar: a load of each partner), then here, eight at a
@@ -218,6 +218,28 @@ pub(crate) fn drift<const BACK: bool>(
     reference: &[[crate::units::Length; 3]],
 ) -> (usize, bool) {
     ifma::drift::<BACK>(d, first, new_v, velocities, positions, reference)
+}
+
+/// A dynamic step's kick without drag ([`crate::step`]'s `kick_particle`) of eight particles
+/// at once: their force sums `f` (raw Force), velocities `v`, classes `class`, the classes'
+/// `dt/m` factors `kick`, the weight's kick `gravity` on z and the speed limit `limit`; when
+/// `DAMPED`, with each particle's damping reciprocal `rec` (`2^94 / (2^32 + b)` of its dashpot
+/// sum `b`, `2^62` for `b = 0`). The new velocities, or `None` where a value is past the
+/// lanes' ranges (a force, or a damped velocity change, of 2^52 or more; a speed of 2^62 or
+/// more; a weight's kick of 2^61) or the step fails there (a speed past the limit). Only
+/// called where [`available`] holds.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn kicked_velocities<const DAMPED: bool>(
+    f: &[[i64; 3]; DRIFT_GROUP],
+    v: &[[crate::units::Speed; 3]; DRIFT_GROUP],
+    class: &[i64; DRIFT_GROUP],
+    kick: &[i64; MAX_CLASSES],
+    rec: &[i64; DRIFT_GROUP],
+    gravity: i64,
+    limit: u64,
+) -> Option<[[i64; 3]; DRIFT_GROUP]> {
+    ifma::kicked_velocities::<DAMPED>(f, v, class, kick, rec, gravity, limit)
 }
 
 /// Coordinates of a FIRE kick group on the lanes: eight particles' three components.
