@@ -193,7 +193,8 @@ impl PairLaw {
             // (1 + q)² = 1 + (2q + q²): t + t (2q + q²), the bracket in Q.64 below 2 (q is
             // below 2⁻⁶ but in the cold path).
             Ok(t) if q < 1 << 62 => {
-                let v = (2 * q as u128 + mul_hi(q, q) as u128) as u64;
+                // No wrap (q < 2^62); a u64 sum, as a u128 one made `t v` a 128-bit multiply.
+                let v = (q << 1).wrapping_add(mul_hi(q, q));
                 Some(t as i128 + ((t as i128 * v as i128) >> 64))
             }
             _ => strong_dashpot(t, q),
@@ -237,6 +238,38 @@ fn shr_round(x: i128, s: u32) -> i128 {
     (x + (1 << (s - 1))) >> s
 }
 
+/// `v·d` with 48 fractional bits from `dv` (raw Speed) and `d` (raw Length): the sum of the
+/// three products shifted right by the Length fraction, or `None` past an i64.
+#[inline(always)]
+pub(crate) fn normal_speed(dv: &[i64; 3], d: &[i64; 3]) -> Option<i64> {
+    let dot: i128 = (0..3).map(|k| dv[k] as i128 * d[k] as i128).sum();
+    i64::try_from(dot >> LENGTH_FRAC).ok()?;
+    // The same value from the sum's two words: bits 40 to 103. Taken from `try_from`'s value,
+    // LLVM folds the i64 back into the i128 and multiplies all 128 bits of it by `c/S²`
+    // (four multiplies for one).
+    Some(((((dot >> 64) as u64) << (64 - LENGTH_FRAC)) | (dot as u64 >> LENGTH_FRAC)) as i64)
+}
+
+/// The force vector on `j` from `i` of a contact of overlap `q` whose dashpot term is
+/// `dashpot` (0 without one): [`force_vector`] of `G = q − dashpot`.
+#[inline(always)]
+pub(crate) fn contact_force(q: u64, dashpot: i128, d: &[i64; 3]) -> Option<[i64; 3]> {
+    let g = q as i128 - dashpot;
+    if (0..1i128 << 63).contains(&g) {
+        // G as an i64 from its operands' low words (exact, G fits): from `g as i64` LLVM
+        // folds back into the i128 and makes each product a 128-bit multiply of three.
+        let g = (q as i64).wrapping_sub(dashpot as i64);
+        return Some(d.map(|dk| round_product(g, dk)));
+    }
+    force_vector(g, d)
+}
+
+/// `g · dk / 2^64`, rounded to nearest (half up): a force component.
+#[inline(always)]
+fn round_product(g: i64, dk: i64) -> i64 {
+    ((g as i128 * dk as i128 + (1i128 << (FORCE_SHIFT - 1))) >> FORCE_SHIFT) as i64
+}
+
 /// The force vector on `j` from `i`, `G · d` (raw Force, rounded to nearest), or `None`
 /// when a component leaves the range of an i64.
 #[inline(always)]
@@ -245,9 +278,7 @@ pub(crate) fn force_vector(g: i128, d: &[i64; 3]) -> Option<[i64; 3]> {
     // the rounded high word fits.
     if (0..1i128 << 63).contains(&g) {
         let g = g as i64;
-        return Some(d.map(|dk| {
-            ((g as i128 * dk as i128 + (1i128 << (FORCE_SHIFT - 1))) >> FORCE_SHIFT) as i64
-        }));
+        return Some(d.map(|dk| round_product(g, dk)));
     }
     let mut f = [0i64; 3];
     for k in 0..3 {
@@ -419,5 +450,48 @@ mod tests {
         let d = [1i64 << 52, 0, -(1i64 << 52)];
         assert!(force_vector(1i128 << 65, &d).is_some());
         assert!(force_vector(1i128 << 80, &d).is_none());
+    }
+
+    /// The kernel's i64 shortcuts are the i128 definitions: `normal_speed` is the sum's
+    /// bits 40 and up while they fit an i64, `contact_force` is `force_vector` of `q − dashpot`,
+    /// at both ends of each range and across the fast path's edge (`G` at 2^63).
+    #[test]
+    fn the_i64_shortcuts_are_the_i128_definitions() {
+        let edges = [
+            0i64,
+            1,
+            -1,
+            3 << 40,
+            -(5 << 40) + 7,
+            i64::MAX,
+            i64::MIN,
+            1 << 61,
+        ];
+        for &a in &edges {
+            for &b in &edges {
+                let (dv, d) = ([a, b, a / -3], [b >> 20, a >> 22, 1 << 30]);
+                let sum: i128 = (0..3).map(|k| dv[k] as i128 * d[k] as i128).sum();
+                let want = i64::try_from(sum >> LENGTH_FRAC).ok();
+                assert_eq!(normal_speed(&dv, &d), want, "dv {dv:?} d {d:?}");
+            }
+        }
+        let d = [(1i64 << 52) - 1, -(1i64 << 52), 12345];
+        let qs = [0u64, 1, 1 << 58, (1 << 63) - 1, 1 << 63, u64::MAX];
+        let dashpots = [
+            0i128,
+            1,
+            -1,
+            1 << 62,
+            -(1 << 62),
+            1 << 63,
+            -(1 << 64),
+            i64::MIN as i128,
+        ];
+        for &q in &qs {
+            for &dash in &dashpots {
+                let want = force_vector(q as i128 - dash, &d);
+                assert_eq!(contact_force(q, dash, &d), want, "q {q} dashpot {dash}");
+            }
+        }
     }
 }

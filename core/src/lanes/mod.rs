@@ -15,10 +15,9 @@
 //! [`classify_scalar`] is the same function entry by entry; the tests hold the two equal,
 //! and the golden files hold the kernel's bits on machines with and without the lanes.
 
-use crate::contact_law::{force_vector, series, PairLaw, LIMB, SERIES_RANGE};
+use crate::contact_law::{force_vector, normal_speed, series, PairLaw, LIMB, SERIES_RANGE};
 use crate::model::MAX_CLASSES;
 use crate::pair::norm2;
-use crate::units::LENGTH_FRAC;
 
 #[cfg(target_arch = "x86_64")]
 mod ifma;
@@ -299,8 +298,7 @@ pub(crate) fn damped_force(
         return None;
     }
     // |dv|, |d| < 2^52: the sum fits an i128, and the shifted dot then an i64.
-    let dot: i128 = (0..3).map(|k| dv[k] as i128 * d[k] as i128).sum();
-    let dot = (dot >> LENGTH_FRAC) as i64;
+    let dot = normal_speed(dv, d)?;
     if dot.unsigned_abs() >= 1 << DOT_RANGE || law.scaled_dot(dot).unsigned_abs() >= 1 << G_RANGE {
         return None;
     }

@@ -409,24 +409,21 @@ impl<const DAMPED: bool> Particle<DAMPED> {
         }
         let q = model.pair_law[self.ci][cj].q(r2);
         let i = self.i;
-        let mut g = q as i128;
+        let mut dashpot = 0;
         if DAMPED {
             let law = &model.pair_law[self.ci][cj];
             // |v| <= speed limit < 2^61, so differences fit an i64 and each product is a
             // single 64x64 multiply.
             let vj = vel.at(j);
-            let mut dot = 0i128;
-            for k in 0..3 {
-                dot += (vj[k].to_bits() - self.vi[k]) as i128 * d[k] as i128;
-            }
-            let dot = i64::try_from(dot >> LENGTH_FRAC).map_err(|_| overflow("normal speed", i))?;
-            g -= law.dashpot(dot, q).ok_or(overflow("dashpot force", i))?;
-            if g <= 0 {
+            let dv: [i64; 3] = core::array::from_fn(|k| vj[k].to_bits() - self.vi[k]);
+            let dot = contact_law::normal_speed(&dv, &d).ok_or(overflow("normal speed", i))?;
+            dashpot = law.dashpot(dot, q).ok_or(overflow("dashpot force", i))?;
+            if q as i128 <= dashpot {
                 return Ok(());
             }
             self.add_damp(model, j, cj, sums)?;
         }
-        let fv = contact_law::force_vector(g, &d).ok_or(overflow("contact force", i))?;
+        let fv = contact_law::contact_force(q, dashpot, &d).ok_or(overflow("contact force", i))?;
         self.add_force(j, fv, sums)
     }
 
