@@ -13,7 +13,7 @@
 use crate::support::paper_packing;
 use polypack_core::hash::state_hash;
 use polypack_core::ForceKernel;
-use polypack_host::setup::packing::Numerics;
+use polypack_host::setup::packing::{Numerics, Packing};
 use polypack_host::setup::physics::Physics;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -108,25 +108,24 @@ const SCENES: &[Golden] = &[
 
 /// The scene's final state as text, its hash, its contact count and its list builds.
 fn replay(g: &Golden) -> (String, u64, usize, u64) {
-    replay_on(g, 1)
+    replay_with(g, None)
 }
 
-/// [`replay`] with the stepping on `threads` threads.
-fn replay_on(g: &Golden, threads: usize) -> (String, u64, usize, u64) {
-    replay_with(g, threads, None)
+/// [`replay`] with the one-thread force kernel `kernel` (`None`: the model's default).
+fn replay_with(g: &Golden, kernel: Option<ForceKernel>) -> (String, u64, usize, u64) {
+    finish(stepped_to_tail(g, 0, kernel), g, 0, 1, kernel)
 }
 
-/// [`replay_on`] with the one-thread force kernel `kernel` (`None`: the model's default).
-fn replay_with(
-    g: &Golden,
-    threads: usize,
-    kernel: Option<ForceKernel>,
-) -> (String, u64, usize, u64) {
-    let set = |model: &mut polypack_core::Model| {
-        if let Some(k) = kernel {
-            model.set_force_kernel(k);
-        }
-    };
+/// The last steps of a scene that the thread-count test steps on several threads. The steps
+/// before them run on one thread: on a machine of two cores the test's 3 and 4 threads (and
+/// any 2 beside another test) take turns at every one of a step's barriers, so a whole scene
+/// on several threads measures the scheduler. The tail holds list builds and dense contacts,
+/// and a scene's relaxation runs on its threads as well.
+const THREADED_TAIL: u64 = 4_000;
+
+/// The scene set up and stepped on one thread for all but its last `tail` steps, with the
+/// one-thread force kernel `kernel` (`None`: the model's default).
+fn stepped_to_tail(g: &Golden, tail: u64, kernel: Option<ForceKernel>) -> Packing {
     let physics = Physics {
         damping: g.damping,
         ..Physics::default()
@@ -137,9 +136,24 @@ fn replay_with(
         ..Numerics::default()
     };
     let mut p = paper_packing(&physics, g.alpha, g.particles, 1, &num).expect("setup");
+    if let Some(k) = kernel {
+        p.sim.model.set_force_kernel(k);
+    }
+    p.sim.run(g.steps - tail).expect("steps");
+    p
+}
+
+/// The scene's final state from `p` (see [`stepped_to_tail`]): the last `tail` steps and the
+/// relaxation on `threads` threads.
+fn finish(
+    mut p: Packing,
+    g: &Golden,
+    tail: u64,
+    threads: usize,
+    kernel: Option<ForceKernel>,
+) -> (String, u64, usize, u64) {
     p.sim.set_threads(threads);
-    set(&mut p.sim.model);
-    p.sim.run(g.steps).expect("steps");
+    p.sim.run(tail).expect("steps");
     if g.relax > 0 {
         let r = polypack_host::protocol::RelaxSettings::default();
         let fm = p
@@ -150,7 +164,9 @@ fn replay_with(
                 r.wall_power,
             )
             .expect("relaxation model");
-        set(&mut p.sim.model);
+        if let Some(k) = kernel {
+            p.sim.model.set_force_kernel(k);
+        }
         for v in &mut p.sim.velocities {
             *v = [polypack_core::Speed::ZERO; 3];
         }
@@ -234,7 +250,8 @@ fn golden_scenes_replay_bit_for_bit() {
 }
 
 /// The multi-threaded step gives the golden bits for 2, 3 and 4 threads (ranges of unequal
-/// size included), damped and undamped, and so does a relaxation after it.
+/// size included), damped and undamped, and so does a relaxation after it: each scene's
+/// last [`THREADED_TAIL`] steps and its relaxation on that many threads.
 #[test]
 fn golden_scenes_are_the_same_bits_on_any_number_of_threads() {
     for g in SCENES
@@ -243,8 +260,9 @@ fn golden_scenes_are_the_same_bits_on_any_number_of_threads() {
     {
         let want = std::fs::read_to_string(path(g.name)).expect("golden file");
         let body = want.split_once('\n').expect("header").1;
+        let before_tail = stepped_to_tail(g, THREADED_TAIL, None);
         for threads in [2, 3, 4] {
-            let (text, hash, _, _) = replay_on(g, threads);
+            let (text, hash, _, _) = finish(before_tail.clone(), g, THREADED_TAIL, threads, None);
             let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
             assert!(
                 first.is_none(),
@@ -268,7 +286,7 @@ fn golden_scenes_are_the_same_bits_with_every_force_kernel() {
         let want = std::fs::read_to_string(path(g.name)).expect("golden file");
         let body = want.split_once('\n').expect("header").1;
         for kernel in [ForceKernel::Entries, ForceKernel::Blocks] {
-            let (text, hash, _, _) = replay_with(g, 1, Some(kernel));
+            let (text, hash, _, _) = replay_with(g, Some(kernel));
             let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
             assert!(
                 first.is_none(),

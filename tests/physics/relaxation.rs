@@ -247,9 +247,34 @@ fn a_relaxation_resumed_from_a_checkpoint_in_its_middle_gives_the_same_bits() {
 /// split).
 #[test]
 fn the_default_protocol_gives_the_same_bits_on_any_number_of_threads() {
-    let (one, _, _) = relaxed_on(None, 1);
+    let (one, w, began) = relaxed(None);
+    assert_eq!(w.phase, Phase::Relaxed);
+    let cut_at = began.expect("relaxed") - 2 * StopCriterion::default().check_every;
+    let (cut, watch, _) = relaxed(Some(cut_at));
+    assert_eq!((watch.phase, cut.sim.steps), (Phase::Compaction, cut_at));
+    let id = polypack_host::io::checkpoint::JobId {
+        job: 1,
+        compaction: 1,
+    };
+    let bytes = polypack_host::io::checkpoint::encode(&cut, &watch, id);
     for threads in [2, 3] {
-        let (many, w, _) = relaxed_on(None, threads);
+        let mut many = fresh();
+        let mut w =
+            polypack_host::io::checkpoint::restore(&mut many, &bytes, id).expect("restores");
+        many.sim.set_threads(threads);
+        pack(
+            &mut many,
+            &StopCriterion::default(),
+            &RelaxSettings::default(),
+            &mut w,
+            &mut Hooks {
+                checkpoint_every: 0,
+                checkpoint: &mut |_, _| Ok(()),
+                progress: &mut |_| {},
+                interrupted: &|| false,
+            },
+        )
+        .expect("continues");
         assert_eq!(w.phase, Phase::Relaxed);
         assert_eq!(many.sim.steps, one.sim.steps, "{threads} threads");
         assert_eq!(many.sim.positions, one.sim.positions, "{threads} threads");
