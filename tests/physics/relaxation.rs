@@ -196,34 +196,29 @@ fn a_relaxed_packing_balances_every_force_by_an_independent_sum() {
     );
 }
 
-/// Stopped in the middle of the relaxation (a run that gives up at its step limit writes its
-/// checkpoint with the FIRE state), restored from that checkpoint into a fresh packing and
-/// continued: the bits of the run that went straight through.
-#[test]
-fn a_relaxation_resumed_from_a_checkpoint_in_its_middle_gives_the_same_bits() {
-    let (through, w, began) = relaxed(None);
-    assert_eq!(w.phase, Phase::Relaxed);
-    // Its first check in the relaxation was a check interval after the relaxation began.
-    let began = began.expect("relaxed") - StopCriterion::default().check_every;
-    let cut_at = began + 2 * StopCriterion::default().check_every;
-    assert!(cut_at < w.since, "the relaxation is long enough to be cut");
+/// The checkpoint's job (any: the test restores into the packing it wrote from).
+const ID: polypack_host::io::checkpoint::JobId = polypack_host::io::checkpoint::JobId {
+    job: 1,
+    compaction: 1,
+};
+
+/// The default protocol stopped at step `cut_at` (a run that gives up at its step limit
+/// writes its checkpoint, with the FIRE state in the relaxation): its watch and checkpoint.
+fn cut(cut_at: u64) -> (Watch, Vec<u8>) {
     let (cut, watch, _) = relaxed(Some(cut_at));
-    assert_eq!((watch.phase, cut.sim.steps), (Phase::Relax, cut_at));
-    assert_ne!(
-        watch.fire,
-        polypack_core::Fire::default(),
-        "FIRE has a state to keep"
-    );
-    let id = polypack_host::io::checkpoint::JobId {
-        job: 1,
-        compaction: 1,
-    };
-    let bytes = polypack_host::io::checkpoint::encode(&cut, &watch, id);
-    let mut resumed = fresh();
+    assert_eq!(cut.sim.steps, cut_at);
+    let bytes = polypack_host::io::checkpoint::encode(&cut, &watch, ID);
+    (watch, bytes)
+}
+
+/// A fresh packing restored from `checkpoint` and packed to the end on `threads` threads.
+fn resumed(checkpoint: &[u8], threads: usize) -> Packing {
+    let mut p = fresh();
     let mut watch =
-        polypack_host::io::checkpoint::restore(&mut resumed, &bytes, id).expect("restores");
+        polypack_host::io::checkpoint::restore(&mut p, checkpoint, ID).expect("restores");
+    p.sim.set_threads(threads);
     pack(
-        &mut resumed,
+        &mut p,
         &StopCriterion::default(),
         &RelaxSettings::default(),
         &mut watch,
@@ -236,49 +231,55 @@ fn a_relaxation_resumed_from_a_checkpoint_in_its_middle_gives_the_same_bits() {
     )
     .expect("continues");
     assert_eq!(watch.phase, Phase::Relaxed);
-    assert_eq!(resumed.sim.steps, through.sim.steps);
-    assert_eq!(resumed.sim.positions, through.sim.positions);
-    assert_eq!(resumed.sim.velocities, through.sim.velocities);
-    assert_eq!(resumed.sim.wall, through.sim.wall);
+    p
 }
 
-/// The whole default protocol gives the same bits with its steps and FIRE iterations on 1, 2
-/// and 3 threads (the relaxation's sums are exact integers, so they do not depend on the
-/// split).
+/// `got` ended with `want`'s steps and bits.
+fn assert_same_end(got: &Packing, want: &Packing, what: &str) {
+    assert_eq!(got.sim.steps, want.sim.steps, "{what}");
+    assert_eq!(got.sim.positions, want.sim.positions, "{what}");
+    assert_eq!(got.sim.velocities, want.sim.velocities, "{what}");
+    assert_eq!(got.sim.wall, want.sim.wall, "{what}");
+}
+
+/// Stopped in the middle of the relaxation, restored from its checkpoint into a fresh
+/// packing and continued: the bits of the run that went straight through.
+#[test]
+fn a_relaxation_resumed_from_a_checkpoint_in_its_middle_gives_the_same_bits() {
+    let (through, w, began) = relaxed(None);
+    assert_eq!(w.phase, Phase::Relaxed);
+    // Its first check in the relaxation was a check interval after the relaxation began.
+    let began = began.expect("relaxed") - StopCriterion::default().check_every;
+    let cut_at = began + 2 * StopCriterion::default().check_every;
+    assert!(cut_at < w.since, "the relaxation is long enough to be cut");
+    let (watch, checkpoint) = cut(cut_at);
+    assert_eq!(watch.phase, Phase::Relax);
+    assert_ne!(
+        watch.fire,
+        polypack_core::Fire::default(),
+        "FIRE has a state to keep"
+    );
+    assert_same_end(&resumed(&checkpoint, 1), &through, "resumed");
+}
+
+/// The default protocol gives the same bits with its steps and FIRE iterations on 1, 2 and 3
+/// threads (the relaxation's sums are exact integers, so they do not depend on the split):
+/// from a checkpoint a check before the relaxation began, through the trigger, the whole
+/// relaxation and its restart test. The compaction before it is one thread's: on a machine of
+/// two cores the 3 threads (and 2 beside another test) take turns at every barrier, and the
+/// threaded compaction steps are the golden scenes' (`golden.rs`).
 #[test]
 fn the_default_protocol_gives_the_same_bits_on_any_number_of_threads() {
     let (one, w, began) = relaxed(None);
     assert_eq!(w.phase, Phase::Relaxed);
-    let cut_at = began.expect("relaxed") - 2 * StopCriterion::default().check_every;
-    let (cut, watch, _) = relaxed(Some(cut_at));
-    assert_eq!((watch.phase, cut.sim.steps), (Phase::Compaction, cut_at));
-    let id = polypack_host::io::checkpoint::JobId {
-        job: 1,
-        compaction: 1,
-    };
-    let bytes = polypack_host::io::checkpoint::encode(&cut, &watch, id);
+    let (watch, checkpoint) =
+        cut(began.expect("relaxed") - 2 * StopCriterion::default().check_every);
+    assert_eq!(watch.phase, Phase::Compaction);
     for threads in [2, 3] {
-        let mut many = fresh();
-        let mut w =
-            polypack_host::io::checkpoint::restore(&mut many, &bytes, id).expect("restores");
-        many.sim.set_threads(threads);
-        pack(
-            &mut many,
-            &StopCriterion::default(),
-            &RelaxSettings::default(),
-            &mut w,
-            &mut Hooks {
-                checkpoint_every: 0,
-                checkpoint: &mut |_, _| Ok(()),
-                progress: &mut |_| {},
-                interrupted: &|| false,
-            },
-        )
-        .expect("continues");
-        assert_eq!(w.phase, Phase::Relaxed);
-        assert_eq!(many.sim.steps, one.sim.steps, "{threads} threads");
-        assert_eq!(many.sim.positions, one.sim.positions, "{threads} threads");
-        assert_eq!(many.sim.velocities, one.sim.velocities, "{threads} threads");
-        assert_eq!(many.sim.wall, one.sim.wall, "{threads} threads");
+        assert_same_end(
+            &resumed(&checkpoint, threads),
+            &one,
+            &format!("{threads} threads"),
+        );
     }
 }
