@@ -246,7 +246,7 @@ pub(crate) fn normal_speed(dv: &[i64; 3], d: &[i64; 3]) -> Option<i64> {
     i64::try_from(dot >> LENGTH_FRAC).ok()?;
     // The same value from the sum's two words: bits 40 to 103. Taken from `try_from`'s value,
     // LLVM folds the i64 back into the i128 and multiplies all 128 bits of it by `c/S²`
-    // (four multiplies for one).
+    // (three multiplies for one).
     Some(((((dot >> 64) as u64) << (64 - LENGTH_FRAC)) | (dot as u64 >> LENGTH_FRAC)) as i64)
 }
 
