@@ -266,6 +266,60 @@ pub fn particle_sums<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
     forces: &[[i64; 3]],
     velocities: &V,
 ) -> Result<FireSums, Error> {
+    match bounded_sums(fm, classes, first, forces, velocities) {
+        Some(sums) => Ok(sums),
+        None => checked_sums(fm, classes, first, forces, velocities),
+    }
+}
+
+/// [`particle_sums`] in plain wrapping arithmetic, or `None` where that might not be exact.
+///
+/// Each body's `|F|²` and `|v|²` are sums of three squares of an i64, at most `3 · 2^126`, so
+/// exact in a u128. When both are below `2^s` for every one of the `n` bodies, with
+/// `n < 2^(126 − s)`, then `|F·v| ≤ |F| |v| < 2^s` and every partial sum of the three totals
+/// is below `2^126` in magnitude: no sum overflows in any order, so [`checked_sums`] gives
+/// the same bits and does not fail. A packing's bodies are far inside that bound; the
+/// checks then cost one `or` per body instead of a test per addition.
+#[inline(always)]
+fn bounded_sums<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
+    fm: &FireModel,
+    classes: &C,
+    first: usize,
+    forces: &[[i64; 3]],
+    velocities: &V,
+) -> Option<FireSums> {
+    let n = forces.len().min(velocities.count());
+    let bound_bits = 126 - (usize::BITS - n.leading_zeros());
+    let sq = |x: i64| (x as i128 * x as i128) as u128;
+    let (mut power, mut force2, mut speed2) = (0i128, 0u128, 0u128);
+    let (mut over, mut squares) = (0u64, 0u128);
+    for (k, f) in forces.iter().enumerate().take(n) {
+        let v = velocities.at(k).map(|s| s.to_bits());
+        let f2 = sq(f[0]) + sq(f[1]) + sq(f[2]);
+        let v2 = sq(v[0]) + sq(v[1]) + sq(v[2]);
+        squares |= f2 | v2;
+        let fv = |a: usize| f[a] as i128 * v[a] as i128;
+        power = power.wrapping_add(fv(0).wrapping_add(fv(1)).wrapping_add(fv(2)));
+        force2 = force2.wrapping_add(f2);
+        speed2 = speed2.wrapping_add(v2);
+        over += u64::from(f2 > fm.limit2[classes.class_of(first + k)]);
+    }
+    (squares >> bound_bits == 0).then_some(FireSums {
+        power,
+        force2,
+        speed2,
+        over,
+    })
+}
+
+/// [`particle_sums`] with every addition checked: the sums or the first overflow.
+fn checked_sums<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
+    fm: &FireModel,
+    classes: &C,
+    first: usize,
+    forces: &[[i64; 3]],
+    velocities: &V,
+) -> Result<FireSums, Error> {
     let mut sums = FireSums::default();
     for (k, f) in forces.iter().enumerate().take(velocities.count()) {
         let i = first + k;
@@ -481,16 +535,13 @@ pub fn kick_particles<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
                     limit,
                 );
             }
-            kick_each(
-                model,
-                fm,
-                mv,
-                classes,
-                first,
-                forces,
-                velocities,
-                |f, v, k| mixed_velocity(f, v, k, keep, (hi, lo), limit),
-            )
+            let mixed = |f, v, k| mixed_velocity(f, v, k, keep, (hi, lo), limit);
+            match MixBounds::new(keep, (hi, lo), limit) {
+                Some(bounds) => kick_mixed_in_bounds(
+                    model, fm, mv, classes, first, forces, velocities, bounds, mixed,
+                ),
+                None => kick_each(model, fm, mv, classes, first, forces, velocities, mixed),
+            }
         }
         (1.., 0, _) => kick_each(
             model,
@@ -655,6 +706,109 @@ fn mixed_velocity(
         out[a] = y as i64;
     }
     (!out_of_range).then_some(out)
+}
+
+/// The ranges in which [`MixBounds::velocity`] is exact, for one mixing move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct MixBounds {
+    /// `1 − α`, Q.32, in `(0, 2^32]`.
+    keep: i64,
+    /// `α |v| / |F|` (Q.64) as its high word, below `2^61`, and its low word.
+    steer: (i64, u64),
+    /// Every force component must lie in `[−force, force)`, a power of two.
+    force: i64,
+    /// A result is taken when it lies in `[−speed, speed)`, a power of two at most the
+    /// speed limit (a faster one, rare, takes `mixed_velocity`).
+    speed: i64,
+}
+
+/// Every speed component must lie in `[−SPEED_BOUND, SPEED_BOUND)`.
+const SPEED_BOUND: i64 = 1 << 61;
+
+impl MixBounds {
+    /// The bounds for `keep = 1 − α`, the steering factor's words `(hi, lo)` and the speed
+    /// `limit`; none where the i64 update is not exact for any force: `keep` outside
+    /// `(0, 2^32]`, `hi` outside `[0, 2^61)` or a limit outside `[1, 2^60]`.
+    fn new(keep: i64, (hi, lo): (i64, u64), limit: u64) -> Option<MixBounds> {
+        let hi_bits = 64 - hi.max(0).leading_zeros();
+        let usable = (1..=1 << 32).contains(&keep)
+            && (0..1 << 61).contains(&hi)
+            && (1..=1 << 60).contains(&limit);
+        usable.then(|| MixBounds {
+            keep,
+            steer: (hi, lo),
+            force: 1 << (61 - hi_bits).min(49),
+            speed: 1 << (63 - limit.leading_zeros()),
+        })
+    }
+
+    /// [`mixed_velocity`] in i64 arithmetic (each product one widening multiply) for the
+    /// kick factor `k`: the same value, or `None` where a force or speed is outside the
+    /// bounds or the result is not below `speed`.
+    ///
+    /// Why it is exact: with `|f| ≤ 2^49`, `|k| ≤ 2^63` and `|v| ≤ 2^61`, the kick
+    /// `round(f k / 2^52)` is at most `2^60 + 1`, so `x = v + kick` is inside `±2^62` (where
+    /// `mixed_velocity` takes it) and fits an i64; `round(x (1 − α))` is at most `|x| + 1`;
+    /// `f · hi` is below `2^(bits(f) + bits(hi)) ≤ 2^61` and `round(f · lo / 2^64)` at most
+    /// `2^49 + 1`. Their sum is below `2^63`: each term and the sum are the i128 values
+    /// `mixed_velocity` forms, and a result below `speed ≤ limit` passes its limit test.
+    /// Each rounding `⌊(p + 2^(s−1)) / 2^s⌋` is taken as `⌊(⌊p / 2^(s−1)⌋ + 1) / 2⌋`, the
+    /// same integer, whose first shift fits an i64. Out of the bounds the i64 values may
+    /// wrap, but are then not returned.
+    #[inline(always)]
+    fn velocity(&self, f: [i64; 3], v: [i64; 3], k: i64) -> Option<[i64; 3]> {
+        let round = |x: i64| (x + 1) >> 1;
+        let mut out = [0i64; 3];
+        // `x + b` (wrapping) is below `2b` exactly when `x` is in `[−b, b)`; for a power of
+        // two `b`, the bitwise or of such values is below `2b` exactly when each one is.
+        let (mut forces, mut speeds, mut results) = (0u64, 0u64, 0u64);
+        for a in 0..3 {
+            forces |= f[a].wrapping_add(self.force) as u64;
+            speeds |= v[a].wrapping_add(SPEED_BOUND) as u64;
+            let kick = round(((f[a] as i128 * k as i128) >> (KICK_SHIFT - 1)) as i64);
+            let x = v[a].wrapping_add(kick);
+            let kept = round(((x as i128 * self.keep as i128) >> (SCALE_FRAC - 1)) as i64);
+            let steered = round(((f[a] as i128 * self.steer.1 as i128) >> 63) as i64);
+            let y = kept
+                .wrapping_add(f[a].wrapping_mul(self.steer.0))
+                .wrapping_add(steered);
+            results |= y.wrapping_add(self.speed) as u64;
+            out[a] = y;
+        }
+        let within = |or: u64, b: i64| or < 2 * b as u64;
+        (within(forces, self.force) && within(speeds, SPEED_BOUND) && within(results, self.speed))
+            .then_some(out)
+    }
+}
+
+/// [`kick_each`] with [`MixBounds::velocity`] for the lean update, and `mixed` (the
+/// [`mixed_velocity`] of this move) where that declines.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn kick_mixed_in_bounds<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
+    model: &Model,
+    fm: &FireModel,
+    mv: &FireMove,
+    classes: &C,
+    first: usize,
+    forces: &mut [[i64; 3]],
+    velocities: &V,
+    bounds: MixBounds,
+    mixed: impl Fn([i64; 3], [i64; 3], i64) -> Option<[i64; 3]>,
+) -> Result<(), Error> {
+    let kicks = scaled_kicks(fm, mv);
+    for (p, f) in forces.iter_mut().enumerate().take(velocities.count()) {
+        let i = first + p;
+        let v = velocities.at(p).map(|s| s.to_bits());
+        let c = classes.class_of(i);
+        // `black_box` keeps LLVM from hoisting the widening of the class's kick factor out
+        // of the loop, which would make each `f · k` a three-multiply 128-bit product.
+        *f = match bounds.velocity(*f, v, core::hint::black_box(kicks[c])) {
+            Some(nv) => nv,
+            None => kick_one(model, fm, mv, &kicks, c, i, *f, v, &mixed)?,
+        };
+    }
+    Ok(())
 }
 
 /// `new_velocity` of a stopping move (`v` zeroed, no mixing) within the speed limit; `None`
@@ -891,6 +1045,166 @@ mod tests {
         assert!(
             agreed > 1000 && declined > 1000,
             "{agreed} agreed, {declined} declined"
+        );
+    }
+
+    /// The bounded mixing kick gives `mixed_velocity`'s value wherever it gives one, and
+    /// declines only out of its bounds: forces, speeds and results at and across the edges
+    /// of each bound, steering words and kick factors over their whole ranges, rounding ties.
+    #[test]
+    fn the_bounded_mixing_kick_is_the_lean_kick() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let (mut taken, mut declined) = (0u32, 0u32);
+        for round in 0..200_000u32 {
+            let limit = match round % 5 {
+                0 => 1 << 60,
+                1 => 1u64 << (next() % 61),
+                _ => (next() >> (4 + next() % 60)).max(1),
+            };
+            let hi = match round % 4 {
+                0 => 0,
+                1 => (1i64 << 60) | (next() as i64 >> 4) & ((1 << 60) - 1),
+                _ => (next() >> (3 + next() % 61)) as i64,
+            };
+            let lo = match round % 7 {
+                0 => 1 << 63,
+                1 => u64::MAX,
+                _ => next(),
+            };
+            let keep = match round % 6 {
+                0 => 1 << 32,
+                1 => 1 << 31,
+                2 => 1,
+                _ => (1i64 << 32) - i64::from(next() as u32 >> (next() % 32)),
+            };
+            let Some(bounds) = MixBounds::new(keep, (hi, lo), limit) else {
+                panic!("usable settings refused: keep {keep} hi {hi} limit {limit}");
+            };
+            // Around the edge of a bound `b`: inside, at it and past it, or anywhere below.
+            let mut near = |b: i64| -> i64 {
+                let r = next();
+                let m = match r % 8 {
+                    0 => b - 1,
+                    1 => b,
+                    2 => b - 1 - (r >> 40) as i64 % 1000,
+                    3 => (r >> 3) as i64 % b.max(1),
+                    _ => (r >> (3 + (r >> 59))) as i64 % b.max(1),
+                };
+                if r & 4 == 0 {
+                    m
+                } else {
+                    -m - i64::from(r & 2 == 0)
+                }
+            };
+            let f = [near(bounds.force), near(bounds.force), near(bounds.force)];
+            let v = [near(SPEED_BOUND), near(bounds.speed), near(1 << 40)];
+            let k = match round % 9 {
+                0 => i64::MAX,
+                1 => 1 << 51,
+                2 => i64::MIN + 1,
+                _ => (next() >> (1 + next() % 63)) as i64,
+            };
+            let lean = mixed_velocity(f, v, k, keep, (hi, lo), limit);
+            match bounds.velocity(f, v, k) {
+                Some(out) => {
+                    assert_eq!(
+                        lean,
+                        Some(out),
+                        "f {f:?} v {v:?} k {k} keep {keep} hi {hi} lo {lo}"
+                    );
+                    taken += 1;
+                }
+                None => {
+                    let inside = |x: i64, b: i64| (-b..b).contains(&x);
+                    let in_bounds = f.iter().all(|&x| inside(x, bounds.force))
+                        && v.iter().all(|&x| inside(x, SPEED_BOUND));
+                    let slow = lean.is_none_or(|o| o.iter().any(|&y| !inside(y, bounds.speed)));
+                    assert!(
+                        !in_bounds || slow,
+                        "declined in bounds: f {f:?} v {v:?} k {k}"
+                    );
+                    declined += 1;
+                }
+            }
+        }
+        assert!(
+            taken > 5_000 && declined > 5_000,
+            "{taken} taken, {declined} declined"
+        );
+    }
+
+    /// The unchecked sums are the checked sums wherever they are taken, and are declined
+    /// past their bound, where `particle_sums` gives the checked sums (or their overflow).
+    #[test]
+    fn the_bounded_sums_are_the_checked_sums() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let limit = 1i64 << 30;
+        let fm = FireModel {
+            kick: [0; MAX_CLASSES],
+            wall_kick: 0,
+            limit: [limit; MAX_CLASSES],
+            limit2: [(limit as u128).pow(2); MAX_CLASSES],
+            wall_limit: 0,
+            scale_max: 1 << SCALE_FRAC,
+            wall_power: WallPower::Own,
+        };
+        let (mut taken, mut declined) = (0u32, 0u32);
+        for round in 0..400u32 {
+            let n = 1 + (next() % 300) as usize;
+            // Magnitudes up to about 2^bits, the extremes of an i64 now and then.
+            let bits = (next() % 64) as u32;
+            let mut value = || -> i64 {
+                let r = next();
+                match (r % 97, round % 4) {
+                    (0, 0) => i64::MIN,
+                    (1, 0) => i64::MAX,
+                    _ => (r as i64) >> (63 - bits.min(62)),
+                }
+            };
+            let forces: std::vec::Vec<[i64; 3]> =
+                (0..n).map(|_| [value(), value(), value()]).collect();
+            let velocities: std::vec::Vec<[Speed; 3]> = (0..n)
+                .map(|_| [value(), value(), value()].map(Speed::from_bits))
+                .collect();
+            let checked = checked_sums(&fm, &crate::Uniform, 0, &forces, &velocities[..]);
+            match bounded_sums(&fm, &crate::Uniform, 0, &forces, &velocities[..]) {
+                Some(sums) => {
+                    assert_eq!(checked, Ok(sums), "round {round}");
+                    taken += 1;
+                }
+                None => {
+                    let bound = 126 - (usize::BITS - n.leading_zeros());
+                    let big = |x: &[i64; 3]| {
+                        x.iter().map(|&c| (c as i128).pow(2) as u128).sum::<u128>() >> bound != 0
+                    };
+                    assert!(
+                        forces.iter().any(big)
+                            || velocities.iter().any(|v| big(&v.map(|s| s.to_bits()))),
+                        "round {round}: declined in bounds"
+                    );
+                    declined += 1;
+                }
+            }
+            assert_eq!(
+                particle_sums(&fm, &crate::Uniform, 0, &forces, &velocities[..]),
+                checked
+            );
+        }
+        assert!(
+            taken > 100 && declined > 100,
+            "{taken} taken, {declined} declined"
         );
     }
 
