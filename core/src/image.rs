@@ -22,6 +22,11 @@ pub const MAX_PARTICLES: usize = 1 << INDEX_BITS;
 /// Image codes: `(sx + 1) + 3 (sy + 1)` for shifts `sx, sy ∈ {−1, 0, 1}` box lengths.
 pub(crate) const IMAGES: usize = 9;
 
+/// Every value the entry's top bits can hold: the shift table has a row for each (those
+/// past [`IMAGES`] zero and never listed), so indexing it by [`code`] needs no bounds test
+/// in the force loop.
+pub(crate) const CODES: usize = 1 << (u32::BITS - INDEX_BITS);
+
 /// The partner's index of a list entry.
 #[inline(always)]
 pub fn partner(entry: u32) -> usize {
@@ -52,10 +57,10 @@ pub(crate) fn shifts_of(code: u32) -> [i64; 2] {
     [(code % 3) as i64 - 1, (code / 3) as i64 - 1]
 }
 
-/// The shift of each image code, raw Length: `[sx L_x, sy L_y]`.
-pub(crate) fn shift_table(box_len: [i64; 2]) -> [[i64; 2]; IMAGES] {
-    let mut t = [[0; 2]; IMAGES];
-    for (c, s) in t.iter_mut().enumerate() {
+/// The shift of each image code, raw Length: `[sx L_x, sy L_y]` (zero past [`IMAGES`]).
+pub(crate) fn shift_table(box_len: [i64; 2]) -> [[i64; 2]; CODES] {
+    let mut t = [[0; 2]; CODES];
+    for (c, s) in t.iter_mut().enumerate().take(IMAGES) {
         let k = shifts_of(c as u32);
         *s = [k[0] * box_len[0], k[1] * box_len[1]];
     }

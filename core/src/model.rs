@@ -111,7 +111,7 @@ pub struct Model {
     pub(crate) dt: i64,
     pub(crate) box_len: [i64; 2],
     /// The shift of each periodic image code of a list entry ([`crate::image`]).
-    pub(crate) image_shift: [[i64; 2]; crate::image::IMAGES],
+    pub(crate) image_shift: [[i64; 2]; crate::image::CODES],
     pub(crate) skin: i64,
     /// `(skin / 2)^2`, raw, twice the Length fraction.
     pub(crate) half_skin2: u128,
@@ -244,7 +244,7 @@ impl Model {
             box_len: [spec.box_x.to_bits(), spec.box_y.to_bits()],
             // Filled once the box is known to be valid (a product with an unchecked side
             // could overflow).
-            image_shift: [[0; 2]; crate::image::IMAGES],
+            image_shift: [[0; 2]; crate::image::CODES],
             skin,
             half_skin2: 0,
             axis_half_skin: 0,
