@@ -264,6 +264,18 @@ pub(crate) fn contact_force(q: u64, dashpot: i128, d: &[i64; 3]) -> Option<[i64;
     force_vector(g, d)
 }
 
+/// [`contact_force`] without a dashpot: the force vector of `G = q`.
+#[inline(always)]
+pub(crate) fn undamped_force(q: u64, d: &[i64; 3]) -> Option<[i64; 3]> {
+    if q < 1 << 63 {
+        // `black_box` hides that `q` is not negative, which makes LLVM multiply it unsigned
+        // (two instructions more per component).
+        let g = core::hint::black_box(q as i64);
+        return Some(d.map(|dk| round_product(g, dk)));
+    }
+    force_vector(q as i128, d)
+}
+
 /// `g · dk / 2^64`, rounded to nearest (half up): a force component.
 #[inline(always)]
 fn round_product(g: i64, dk: i64) -> i64 {
@@ -491,6 +503,9 @@ mod tests {
             for &dash in &dashpots {
                 let want = force_vector(q as i128 - dash, &d);
                 assert_eq!(contact_force(q, dash, &d), want, "q {q} dashpot {dash}");
+                if dash == 0 {
+                    assert_eq!(undamped_force(q, &d), want, "q {q}");
+                }
             }
         }
     }

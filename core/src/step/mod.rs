@@ -423,7 +423,12 @@ impl<const DAMPED: bool> Particle<DAMPED> {
             }
             self.add_damp(model, j, cj, sums)?;
         }
-        let fv = contact_law::contact_force(q, dashpot, &d).ok_or(overflow("contact force", i))?;
+        let fv = if DAMPED {
+            contact_law::contact_force(q, dashpot, &d)
+        } else {
+            contact_law::undamped_force(q, &d)
+        };
+        let fv = fv.ok_or(overflow("contact force", i))?;
         self.add_force(j, fv, sums)
     }
 
