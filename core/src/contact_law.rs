@@ -149,15 +149,25 @@ impl PairLaw {
         )
     }
 
-    /// `q = S/r − 1` in Q.64 for a pair in contact, `r2 = r² < S²` (raw), `4 r² ≥ S²`.
-    #[inline(always)]
+    /// `q = S/r − 1` in Q.64 for a pair in contact, `r2 = r² < S²` (raw), `4 r² ≥ S²`: the
+    /// force loop's [`Self::series_q`], else [`Self::deep_q`], in one call (for the tests).
+    #[cfg(test)]
     pub(crate) fn q(&self, r2: u128) -> u64 {
+        self.series_q(r2).unwrap_or_else(|| self.q_exact(r2))
+    }
+
+    /// [`Self::q`] where the series holds (`S² − r² ≤ S² / 2^6`, so `4 r² > S²` there and a
+    /// caller's test of too deep an overlap can wait for the `None`), for `r2 < S²`.
+    #[inline(always)]
+    pub(crate) fn series_q(&self, r2: u128) -> Option<u64> {
         let eps = self.s2 - r2;
-        if eps <= self.series_max {
-            series((eps >> self.pre) as u64, self.inv_s2) << LIMB_UP
-        } else {
-            self.q_exact(r2)
-        }
+        (eps <= self.series_max).then(|| series((eps >> self.pre) as u64, self.inv_s2) << LIMB_UP)
+    }
+
+    /// [`Self::q`] past the series' range, or `None` for `r < S/2` (`4 r² < S²`).
+    #[cold]
+    pub(crate) fn deep_q(&self, r2: u128) -> Option<u64> {
+        (r2 << 2 >= self.s2).then(|| self.q_exact(r2))
     }
 
     /// The cold path: `(S − r)/r` from the integer square root, for large overlaps.

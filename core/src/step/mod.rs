@@ -400,18 +400,19 @@ impl<const DAMPED: bool> Particle<DAMPED> {
         if r2 >= s2 {
             return Ok(());
         }
-        // r < S/2, an overlap of more than half the contact distance: refused.
-        if r2 << 2 < s2 {
-            return Err(Error::ExcessiveOverlap {
+        let law = &model.pair_law[self.ci][cj];
+        // Past the series' range, the cold path; it refuses r < S/2, an overlap of more than
+        // half the contact distance (within the range r is far above S/2).
+        let q = match law.series_q(r2) {
+            Some(q) => q,
+            None => law.deep_q(r2).ok_or(Error::ExcessiveOverlap {
                 i: self.i,
                 with: Body::Particle(j),
-            });
-        }
-        let q = model.pair_law[self.ci][cj].q(r2);
+            })?,
+        };
         let i = self.i;
         let mut dashpot = 0;
         if DAMPED {
-            let law = &model.pair_law[self.ci][cj];
             // |v| <= speed limit < 2^61, so differences fit an i64 and each product is a
             // single 64x64 multiply.
             let vj = vel.at(j);
