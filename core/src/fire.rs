@@ -970,13 +970,7 @@ mod tests {
     #[test]
     fn the_lean_kicks_agree_with_the_general_update() {
         let limit = 1i64 << 58;
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = crate::test_rng::xorshift(0x9e37_79b9_7f4a_7c15);
         // A value of about 2^bits with a random sign, or an extreme.
         let value = |bits: u32, r: u64| -> i64 {
             match r % 16 {
@@ -1053,13 +1047,7 @@ mod tests {
     /// of each bound, steering words and kick factors over their whole ranges, rounding ties.
     #[test]
     fn the_bounded_mixing_kick_is_the_lean_kick() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = crate::test_rng::xorshift(0x2545_f491_4f6c_dd1d);
         let (mut taken, mut declined) = (0u32, 0u32);
         for round in 0..200_000u32 {
             let limit = match round % 5 {
@@ -1143,13 +1131,7 @@ mod tests {
     /// past their bound, where `particle_sums` gives the checked sums (or their overflow).
     #[test]
     fn the_bounded_sums_are_the_checked_sums() {
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = crate::test_rng::xorshift(0x9e37_79b9_7f4a_7c15);
         let limit = 1i64 << 30;
         let fm = FireModel {
             kick: [0; MAX_CLASSES],
@@ -1219,13 +1201,7 @@ mod tests {
         if !crate::lanes::available() {
             return;
         }
-        let mut seed = 0x5851_f42d_4c95_7f2du64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = crate::test_rng::xorshift(0x5851_f42d_4c95_7f2d);
         let (mut agreed, mut declined) = (0u32, 0u32);
         for round in 0..20_000u32 {
             // Magnitudes by round: small ones (as in a packing) most often.

@@ -76,6 +76,9 @@
 #[cfg(test)]
 extern crate std;
 
+#[cfg(test)]
+mod test_rng;
+
 pub mod classes;
 pub mod contact_law;
 pub mod contacts;

@@ -996,13 +996,7 @@ mod tests {
         if !model.lanes {
             return; // No IFMA here: the scalar loop is the only path.
         }
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = crate::test_rng::xorshift(0x2545_f491_4f6c_dd1d);
         let n = 203;
         let (mut agreed, mut near, mut declined) = (0, 0, 0);
         for round in 0..400 {
@@ -1104,13 +1098,7 @@ mod tests {
             })
             .expect("a valid model")
         };
-        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            seed
-        };
+        let mut next = crate::test_rng::xorshift(0x9e37_79b9_7f4a_7c15);
         let (mut laned, mut declined, mut ties) = (0, 0, 0);
         for damping in [0.0, 0.5] {
             let model = model_with(damping);
@@ -1139,7 +1127,7 @@ mod tests {
                             _ => ((r >> 16) >> (r % 48)) as i64,
                         };
                         f[p][a] = if r & (1 << 8) == 0 { m } else { -m };
-                        ties += u32::from(r % 5 == 0);
+                        ties += u32::from(r.is_multiple_of(5));
                         let speed = (next() >> (14 + next() % 40)) as i64;
                         let speed = if round % 50 == 0 && a == 2 {
                             model.speed_limit
