@@ -757,7 +757,8 @@ impl MixBounds {
     /// wrap, but are then not returned.
     #[inline(always)]
     fn velocity(&self, f: [i64; 3], v: [i64; 3], k: i64) -> Option<[i64; 3]> {
-        let round = |x: i64| (x + 1) >> 1;
+        // Wrapping: out of the bounds a first shift may be any i64 (and is then not used).
+        let round = |x: i64| x.wrapping_add(1) >> 1;
         let mut out = [0i64; 3];
         // `x + b` (wrapping) is below `2b` exactly when `x` is in `[−b, b)`; for a power of
         // two `b`, the bitwise or of such values is below `2b` exactly when each one is.
