@@ -66,8 +66,8 @@ pub(crate) struct PairLaw {
     s2: u128,
     /// Largest `S² − r²` of the series (0: none).
     series_max: u128,
-    /// `S² − r²` is shifted right by this (`L − 53`, `L` the bit length of `S²`) to below
-    /// 2⁴⁷ ...
+    /// `S² − r²` is shifted right by this (`L − 53`, `L` the bit length of `S²`, below 64 for
+    /// a pair with the series) to below 2⁴⁷ ...
     pre: u32,
     /// ... and multiplied by `2^(51 + L) / S²` (in (2^51, 2^52)) to give `u` in Q.52 as the
     /// product's high 52 bits.
@@ -127,7 +127,9 @@ impl PairLaw {
             // 0 · (v·d) is 0 at any shift of at least 1.
             (0, 1)
         };
-        let series = l >= SERIES_BITS;
+        // The shift below 64 lets the force loop shift S² − r² as two words. A valid model's
+        // S is below 2^54 raw (radii at most 4096 d_min), far inside.
+        let series = (SERIES_BITS..SERIES_BITS + 64).contains(&l);
         Some(PairLaw {
             s2,
             series_max: if series { s2 >> SERIES_RANGE } else { 0 },
@@ -161,7 +163,8 @@ impl PairLaw {
     #[inline(always)]
     pub(crate) fn series_q(&self, r2: u128) -> Option<u64> {
         let eps = self.s2 - r2;
-        (eps <= self.series_max).then(|| series((eps >> self.pre) as u64, self.inv_s2) << LIMB_UP)
+        (eps <= self.series_max)
+            .then(|| series(shr_below_64(eps, self.pre), self.inv_s2) << LIMB_UP)
     }
 
     /// [`Self::q`] past the series' range, or `None` for `r < S/2` (`4 r² < S²`).
@@ -226,6 +229,13 @@ pub(crate) fn series(x: u64, inv: u64) -> u64 {
         acc = c + mul_hi(u_up, acc);
     }
     mul_hi(u_up, acc)
+}
+
+/// `(x >> s) as u64` for `s < 64`: with the shift known to be below 64 it is one `shrd` (the
+/// 128-bit shift of an unknown `s` also tests `s ≥ 64` and selects).
+#[inline(always)]
+fn shr_below_64(x: u128, s: u32) -> u64 {
+    (x >> (s & 63)) as u64
 }
 
 /// `64 − LIMB`: the shift from a Q.52 number to Q.64.
@@ -518,5 +528,28 @@ mod tests {
                 }
             }
         }
+        let mut next = crate::test_rng::xorshift(0x2545_f491_4f6c_dd1d);
+        for _ in 0..2000 {
+            let x = (next() as u128) << 64 | next() as u128;
+            for s in 0..64 {
+                assert_eq!(shr_below_64(x, s), (x >> s) as u64, "x {x:#x} s {s}");
+            }
+        }
+    }
+
+    /// Every pair a valid model can hold (S up to 8192 d_min) takes the series, whose
+    /// two-word shift needs `pre < 64`; a pair past that bound takes the exact path.
+    #[test]
+    fn the_series_shift_stays_below_64() {
+        for s_bits in LENGTH_FRAC..63 {
+            let law = PairLaw::new(1i64 << s_bits | 12345, 0).expect("a law");
+            let series = law.series_max > 0;
+            assert!(!series || law.pre < 64, "S 2^{s_bits}: pre {}", law.pre);
+            assert!(
+                series || s_bits > LENGTH_FRAC + 13,
+                "S 2^{s_bits}: no series"
+            );
+        }
+        assert!(PairLaw::new(i64::MAX, 0).expect("a law").series_max == 0);
     }
 }
