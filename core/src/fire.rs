@@ -713,8 +713,9 @@ fn mixed_velocity(
 struct MixBounds {
     /// `1 − α`, Q.32, in `(0, 2^32]`.
     keep: i64,
-    /// `α |v| / |F|` (Q.64) as its high word, below `2^61`, and its low word.
-    steer: (i64, u64),
+    /// `α |v| / |F|` (Q.64) as `hi · 2^63 + lo` with `0 ≤ lo < 2^63` and `hi < 2^62`: two
+    /// signed words, each product one `imul` (an unsigned low word needs a sign fix).
+    steer: (i64, i64),
     /// Every force component must lie in `[−force, force)`, a power of two.
     force: i64,
     /// A result is taken when it lies in `[−speed, speed)`, a power of two at most the
@@ -736,7 +737,7 @@ impl MixBounds {
             && (1..=1 << 60).contains(&limit);
         usable.then(|| MixBounds {
             keep,
-            steer: (hi, lo),
+            steer: ((hi << 1) | (lo >> 63) as i64, (lo & (u64::MAX >> 1)) as i64),
             force: 1 << (61 - hi_bits).min(49),
             speed: 1 << (63 - limit.leading_zeros()),
         })
@@ -753,8 +754,11 @@ impl MixBounds {
     /// `2^49 + 1`. Their sum is below `2^63`: each term and the sum are the i128 values
     /// `mixed_velocity` forms, and a result below `speed ≤ limit` passes its limit test.
     /// Each rounding `⌊(p + 2^(s−1)) / 2^s⌋` is taken as `⌊(⌊p / 2^(s−1)⌋ + 1) / 2⌋`, the
-    /// same integer, whose first shift fits an i64. Out of the bounds the i64 values may
-    /// wrap, but are then not returned.
+    /// same integer, whose first shift fits an i64. The steering term `f·hi + round(f·lo /
+    /// 2^64)` is `round(f · steer / 2^64)`, and with the steering factor's words split at
+    /// bit 63 (`A = f · hi′`, `B = f · lo′`) that is `⌊(A + 1 + ⌊B / 2^63⌋) / 2⌋`, where
+    /// `|A| < 2^62` and `|⌊B / 2^63⌋| ≤ 2^49`. Out of the bounds the i64 values may wrap, but
+    /// are then not returned.
     #[inline(always)]
     fn velocity(&self, f: [i64; 3], v: [i64; 3], k: i64) -> Option<[i64; 3]> {
         // Wrapping: out of the bounds a first shift may be any i64 (and is then not used).
@@ -769,10 +773,9 @@ impl MixBounds {
             let kick = round(((f[a] as i128 * k as i128) >> (KICK_SHIFT - 1)) as i64);
             let x = v[a].wrapping_add(kick);
             let kept = round(((x as i128 * self.keep as i128) >> (SCALE_FRAC - 1)) as i64);
-            let steered = round(((f[a] as i128 * self.steer.1 as i128) >> 63) as i64);
-            let y = kept
-                .wrapping_add(f[a].wrapping_mul(self.steer.0))
-                .wrapping_add(steered);
+            let low = ((f[a] as i128 * self.steer.1 as i128) >> 63) as i64;
+            let steered = round(f[a].wrapping_mul(self.steer.0).wrapping_add(low));
+            let y = kept.wrapping_add(steered);
             results |= y.wrapping_add(self.speed) as u64;
             out[a] = y;
         }
@@ -798,6 +801,9 @@ fn kick_mixed_in_bounds<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>
     mixed: impl Fn([i64; 3], [i64; 3], i64) -> Option<[i64; 3]>,
 ) -> Result<(), Error> {
     let kicks = scaled_kicks(fm, mv);
+    // `black_box` hides that `keep` and the steering factor's low word are not negative,
+    // which makes LLVM multiply them unsigned (three instructions more per product).
+    let bounds = core::hint::black_box(bounds);
     for (p, f) in forces.iter_mut().enumerate().take(velocities.count()) {
         let i = first + p;
         let v = velocities.at(p).map(|s| s.to_bits());
