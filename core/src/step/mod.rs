@@ -902,6 +902,7 @@ where
     P: VectorsMut<crate::units::Length> + ?Sized,
 {
     let mut moved = false;
+    let quick = QuickSkinTest::new(model.axis_half_skin, model.half_skin2);
     for k in range {
         let (nv, r) = (&new_v[k], &reference[k]);
         let old = if BACK {
@@ -920,9 +921,48 @@ where
         }
         velocities.set(k, nv.map(Speed::from_bits));
         positions.set(k, x);
-        moved |= norm2(&listed_separation(r, &x, [0, 0])) > model.half_skin2;
+        moved |= quick.moved(&listed_separation(r, &x, [0, 0]));
     }
     moved
+}
+
+/// The test whether a particle moved more than half the skin from its reference position,
+/// with a quick pass for the usual small move.
+#[derive(Clone, Copy)]
+struct QuickSkinTest {
+    /// A power of two at most `axis_half_skin` (0 when that is 0): a move with every
+    /// component in `[−bound, bound)` has `|d|² ≤ 3 bound² ≤ (skin / 2)²`.
+    bound: u64,
+    /// `(skin / 2)²`, raw.
+    half_skin2: u128,
+}
+
+impl QuickSkinTest {
+    /// The test for the model's `axis_half_skin` (with `3 t² ≤ (skin / 2)²`) and
+    /// `half_skin2`.
+    fn new(axis_half_skin: u64, half_skin2: u128) -> Self {
+        let t = axis_half_skin;
+        QuickSkinTest {
+            bound: if t == 0 {
+                0
+            } else {
+                1 << (63 - t.leading_zeros())
+            },
+            half_skin2,
+        }
+    }
+
+    /// Whether the move `d` leaves the half skin: `|d|² > (skin / 2)²`, the square taken
+    /// only when a component is past the quick bound.
+    #[inline(always)]
+    fn moved(&self, d: &[i64; 3]) -> bool {
+        // `d_k + bound` is below `2 bound` exactly for `d_k` in range; an or tests all three.
+        let up = |x: i64| (x as u64).wrapping_add(self.bound);
+        if (up(d[0]) | up(d[1]) | up(d[2])) < 2 * self.bound {
+            return false;
+        }
+        norm2(d) > self.half_skin2
+    }
 }
 
 /// Commits the wall's new velocity `vz` (from [`kick_wall`]) and moves it.
@@ -937,6 +977,41 @@ pub fn drift_wall(model: &Model, wall: &mut crate::state::TopWall, vz: Speed) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The quick skin test answers as the full one, `|d|² > (skin / 2)²`, for moves at and
+    /// across the quick bound on each axis, the half skin's edge and the extremes.
+    #[test]
+    fn the_quick_skin_test_is_the_full_test() {
+        let mut next = crate::test_rng::xorshift(0x7f4a_7c15_9e37_79b9);
+        let (mut quick_passes, mut moved) = (0u32, 0u32);
+        for round in 0..200_000u32 {
+            let half = (next() >> (next() % 40 + 4)) as i64;
+            let half_skin2 = (half as u128).pow(2);
+            let axis = ((half_skin2 / 3).isqrt()) as u64;
+            let test = QuickSkinTest::new(axis, half_skin2);
+            let scale = [test.bound as i64 / 2, test.bound as i64, half, axis as i64]
+                [(round % 4) as usize]
+                .max(1);
+            let mut c = || match next() % 8 {
+                0 => scale,
+                1 => -scale,
+                2 => scale - 1,
+                3 => -scale - 1,
+                4 => [i64::MIN, i64::MAX][(next() % 2) as usize],
+                _ => (next() as i64) % scale,
+            };
+            let d = [c(), c(), c()];
+            let full = norm2(&d) > half_skin2;
+            assert_eq!(test.moved(&d), full, "d {d:?} half skin {half}");
+            let up = |x: i64| (x as u64).wrapping_add(test.bound);
+            quick_passes += u32::from((up(d[0]) | up(d[1]) | up(d[2])) < 2 * test.bound);
+            moved += u32::from(full);
+        }
+        assert!(
+            quick_passes > 10_000 && moved > 10_000,
+            "{quick_passes} quick, {moved} moved"
+        );
+    }
 
     /// The kick skips the division at `b = 0`, which is only the same bits if the division
     /// by `1 + 0` is the identity for every velocity change.
