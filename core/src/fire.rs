@@ -289,27 +289,68 @@ fn bounded_sums<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
     velocities: &V,
 ) -> Option<FireSums> {
     let n = forces.len().min(velocities.count());
-    let bound_bits = 126 - (usize::BITS - n.leading_zeros());
-    let sq = |x: i64| (x as i128 * x as i128) as u128;
-    let (mut power, mut force2, mut speed2) = (0i128, 0u128, 0u128);
-    let (mut over, mut squares) = (0u64, 0u128);
-    for (k, f) in forces.iter().enumerate().take(n) {
-        let v = velocities.at(k).map(|s| s.to_bits());
-        let f2 = sq(f[0]) + sq(f[1]) + sq(f[2]);
-        let v2 = sq(v[0]) + sq(v[1]) + sq(v[2]);
-        squares |= f2 | v2;
-        let fv = |a: usize| f[a] as i128 * v[a] as i128;
-        power = power.wrapping_add(fv(0).wrapping_add(fv(1)).wrapping_add(fv(2)));
-        force2 = force2.wrapping_add(f2);
-        speed2 = speed2.wrapping_add(v2);
-        over += u64::from(f2 > fm.limit2[classes.class_of(first + k)]);
-    }
-    (squares >> bound_bits == 0).then_some(FireSums {
+    let forces = &forces[..n];
+    // `s` of the bound above, at least 64 for any `n` below 2^62 (larger counts take the
+    // checked sums), so that the squares' high words alone decide it.
+    let high_bits = (126 - (usize::BITS - n.leading_zeros())).checked_sub(64)?;
+    // Two passes: one over all three sums keeps more 128-bit totals than x86-64 has
+    // registers for, and spills them in every iteration.
+    let (force2, over, force_high) = force_norm(fm, classes, first, forces);
+    let (power, speed2, speed_high) = match velocities.as_slice() {
+        Some(slice) => speed_norm_and_power(forces, slice.iter().copied()),
+        None => speed_norm_and_power(forces, (0..n).map(|k| velocities.at(k))),
+    };
+    ((force_high | speed_high) >> high_bits == 0).then_some(FireSums {
         power,
         force2,
         speed2,
         over,
     })
+}
+
+fn square(x: i64) -> u128 {
+    (x as i128 * x as i128) as u128
+}
+
+fn norm2(x: [i64; 3]) -> u128 {
+    square(x[0]) + square(x[1]) + square(x[2])
+}
+
+/// `Σ |F|²` (wrapping), the bodies over their limit, and the OR of each `|F|²`'s high word.
+#[inline(always)]
+fn force_norm<C: ClassMap>(
+    fm: &FireModel,
+    classes: &C,
+    first: usize,
+    forces: &[[i64; 3]],
+) -> (u128, u64, u64) {
+    let (mut force2, mut over, mut high) = (0u128, 0u64, 0u64);
+    for (k, f) in forces.iter().enumerate() {
+        let f2 = norm2(*f);
+        high |= (f2 >> 64) as u64;
+        force2 = force2.wrapping_add(f2);
+        over += u64::from(f2 > fm.limit2[classes.class_of(first + k)]);
+    }
+    (force2, over, high)
+}
+
+/// `Σ F·v` and `Σ |v|²` (wrapping), and the OR of each `|v|²`'s high word; `velocities`
+/// yields one velocity per force.
+#[inline(always)]
+fn speed_norm_and_power(
+    forces: &[[i64; 3]],
+    velocities: impl Iterator<Item = [Speed; 3]>,
+) -> (i128, u128, u64) {
+    let (mut power, mut speed2, mut high) = (0i128, 0u128, 0u64);
+    for (f, v) in forces.iter().zip(velocities) {
+        let v = v.map(|s| s.to_bits());
+        let v2 = norm2(v);
+        high |= (v2 >> 64) as u64;
+        speed2 = speed2.wrapping_add(v2);
+        let fv = |a: usize| f[a] as i128 * v[a] as i128;
+        power = power.wrapping_add(fv(0).wrapping_add(fv(1)).wrapping_add(fv(2)));
+    }
+    (power, speed2, high)
 }
 
 /// [`particle_sums`] with every addition checked: the sums or the first overflow.
@@ -1138,6 +1179,15 @@ mod tests {
     /// past their bound, where `particle_sums` gives the checked sums (or their overflow).
     #[test]
     fn the_bounded_sums_are_the_checked_sums() {
+        struct Opaque<'a>(&'a [[Speed; 3]]);
+        impl crate::vectors::Vectors<Speed> for Opaque<'_> {
+            fn count(&self) -> usize {
+                self.0.len()
+            }
+            fn at(&self, i: usize) -> [Speed; 3] {
+                self.0[i]
+            }
+        }
         let mut next = crate::test_rng::xorshift(0x9e37_79b9_7f4a_7c15);
         let limit = 1i64 << 30;
         let fm = FireModel {
@@ -1168,7 +1218,12 @@ mod tests {
                 .map(|_| [value(), value(), value()].map(Speed::from_bits))
                 .collect();
             let checked = checked_sums(&fm, &crate::Uniform, 0, &forces, &velocities[..]);
-            match bounded_sums(&fm, &crate::Uniform, 0, &forces, &velocities[..]) {
+            let bounded = bounded_sums(&fm, &crate::Uniform, 0, &forces, &velocities[..]);
+            // Storage that is not one slice (the host's threads' shared state) takes the
+            // other branch of the speed pass.
+            let opaque = bounded_sums(&fm, &crate::Uniform, 0, &forces, &Opaque(&velocities));
+            assert_eq!(opaque, bounded, "round {round}");
+            match bounded {
                 Some(sums) => {
                     assert_eq!(checked, Ok(sums), "round {round}");
                     taken += 1;
@@ -1195,6 +1250,19 @@ mod tests {
             taken > 100 && declined > 100,
             "{taken} taken, {declined} declined"
         );
+        // Norms that overflow with the other vector zero: each pass's own bound declines them.
+        let huge = [[i64::MIN; 3]; 5];
+        let zero = [[0i64; 3]; 5];
+        let speeds = |x: &[[i64; 3]]| -> std::vec::Vec<[Speed; 3]> {
+            x.iter().map(|v| v.map(Speed::from_bits)).collect()
+        };
+        for (forces, velocities) in [(&huge, speeds(&zero)), (&zero, speeds(&huge))] {
+            assert!(checked_sums(&fm, &crate::Uniform, 0, forces, &velocities[..]).is_err());
+            assert_eq!(
+                bounded_sums(&fm, &crate::Uniform, 0, forces, &velocities[..]),
+                None
+            );
+        }
     }
 
     /// The lanes' mixing kick gives `mixed_velocity`'s values for eight particles at once,
