@@ -25,6 +25,7 @@
 //! With `c_n = 0` none of this work is done (a separate monomorphised kernel).
 
 mod blocked;
+mod lean_kick;
 
 use crate::classes::ClassMap;
 use crate::contact_law;
@@ -68,7 +69,7 @@ const DASHPOT_SHIFT: u32 = RATIO_FRAC + SPEED_FRAC - FORCE_FRAC;
 /// Shift of `v · dt` (Speed · Ratio) down to a length.
 pub(crate) const DRIFT_SHIFT: u32 = SPEED_FRAC + RATIO_FRAC - LENGTH_FRAC;
 /// Shift of `F · dt/m` (Q24.40 · Q.60) down to a speed.
-const KICK_SHIFT: u32 = FORCE_FRAC + KICK_FRAC - SPEED_FRAC;
+pub(crate) const KICK_SHIFT: u32 = FORCE_FRAC + KICK_FRAC - SPEED_FRAC;
 
 /// The body of index `i` in the step's own numbering ([`NONE`] = the top wall).
 #[cold]
@@ -621,16 +622,20 @@ fn kick_range<C: ClassMap, V: Vectors<Speed> + ?Sized, const DAMPED: bool>(
             start = kick_lanes::<C, DAMPED>(model, classes, first, forces, damp, v)?;
         }
     }
+    let lean = lean_kick::lean_kick(model.gravity_kick, model.speed_limit).filter(|_| !drag);
+    let bounds = model.kick.map(lean_kick::force_bound);
     for (k, f) in forces.iter_mut().enumerate().skip(start) {
         let b = if DAMPED { damp[k] } else { 0 };
-        *f = kick_particle::<DAMPED>(
-            model,
-            classes.class_of(first + k),
-            first + k,
-            *f,
-            velocities.at(k),
-            b,
-        )?;
+        let (c, v) = (classes.class_of(first + k), velocities.at(k));
+        let quick = lean.and_then(|lean| {
+            let recip = (DAMPED && b != 0).then(|| damp_reciprocal(b));
+            let v = v.map(|x| x.to_bits());
+            lean.velocity::<DAMPED>(*f, v, (model.kick[c], bounds[c]), recip)
+        });
+        *f = match quick {
+            Some(nv) => nv,
+            None => kick_particle::<DAMPED>(model, c, first + k, *f, v, b)?,
+        };
     }
     Ok(())
 }
