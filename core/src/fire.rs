@@ -845,13 +845,15 @@ fn kick_mixed_in_bounds<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>
     // `black_box` hides that `keep` and the steering factor's low word are not negative,
     // which makes LLVM multiply them unsigned (three instructions more per product).
     let bounds = core::hint::black_box(bounds);
+    // The kick factors behind a reference LLVM cannot see through: it then loads a class's
+    // factor in the loop (the stores there might change it) rather than hoisting its
+    // widening out, which would make each `f · k` a three-multiply 128-bit product.
+    let factors = core::hint::black_box(&kicks);
     for (p, f) in forces.iter_mut().enumerate().take(velocities.count()) {
         let i = first + p;
         let v = velocities.at(p).map(|s| s.to_bits());
         let c = classes.class_of(i);
-        // `black_box` keeps LLVM from hoisting the widening of the class's kick factor out
-        // of the loop, which would make each `f · k` a three-multiply 128-bit product.
-        *f = match bounds.velocity(*f, v, core::hint::black_box(kicks[c])) {
+        *f = match bounds.velocity(*f, v, factors[c]) {
             Some(nv) => nv,
             None => kick_one(model, fm, mv, &kicks, c, i, *f, v, &mixed)?,
         };

@@ -1,7 +1,8 @@
 //! A dynamic step's kick in 64-bit arithmetic where bounds prove it exact: one test of a
 //! particle's force against a power of two, instead of a range check of each
 //! 128-bit product and an overflow check of each addition. It gives `kick_particle`'s bits
-//! or declines, and a declined particle takes `kick_particle` (`step::tests`).
+//! or declines, and a declined particle takes `kick_particle`
+//! (`the_lean_kick_is_the_general_kick`).
 
 use super::KICK_SHIFT;
 use crate::units::RECIP_FRAC;
