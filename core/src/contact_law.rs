@@ -263,7 +263,11 @@ fn shr_round(x: i128, s: u32) -> i128 {
 #[inline(always)]
 pub(crate) fn normal_speed(dv: &[i64; 3], d: &[i64; 3]) -> Option<i64> {
     let dot: i128 = (0..3).map(|k| dv[k] as i128 * d[k] as i128).sum();
-    i64::try_from(dot >> LENGTH_FRAC).ok()?;
+    // `dot >> 40` fits an i64 exactly when bits 103 and up are all equal: the high word
+    // shifted by 39 is 0 or −1 (one test, not a sign-extension compare of two words).
+    if ((dot >> 64) as i64 >> (LENGTH_FRAC - 1)).wrapping_add(1) as u64 > 1 {
+        return None;
+    }
     // The same value from the sum's two words: bits 40 to 103. Taken from `try_from`'s value,
     // LLVM folds the i64 back into the i128 and multiplies all 128 bits of it by `c/S²`
     // (three multiplies for one).
@@ -506,6 +510,17 @@ mod tests {
                 let want = i64::try_from(sum >> LENGTH_FRAC).ok();
                 assert_eq!(normal_speed(&dv, &d), want, "dv {dv:?} d {d:?}");
             }
+        }
+        // Sums at the edge of the range, ±2^103 and one past: 2^62 · 2^41 with a ±1 beside.
+        for (extra, fits) in [(0i64, false), (-1, true)] {
+            let (dv, d) = ([1i64 << 62, extra, 0], [1i64 << 41, 1, 0]);
+            assert_eq!(normal_speed(&dv, &d).is_some(), fits, "+2^103 {extra:+}");
+            let (dv, d) = ([-(1i64 << 62), extra, 0], [1i64 << 41, 1, 0]);
+            assert_eq!(
+                normal_speed(&dv, &d).is_some(),
+                extra == 0,
+                "-2^103 {extra:+}"
+            );
         }
         let d = [(1i64 << 52) - 1, -(1i64 << 52), 12345];
         let qs = [0u64, 1, 1 << 58, (1 << 63) - 1, 1 << 63, u64::MAX];
