@@ -32,6 +32,7 @@
 use crate::classes::ClassMap;
 use crate::error::{Body, Error};
 use crate::model::{Model, MAX_CLASSES};
+use crate::pair::norm2;
 use crate::state::{State, TopWall};
 use crate::step::{move_particles, DRIFT_SHIFT};
 use crate::units::{shr_round, Force, Ratio, Speed, FORCE_FRAC, KICK_FRAC, SPEED_FRAC};
@@ -308,14 +309,6 @@ fn bounded_sums<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
     })
 }
 
-fn square(x: i64) -> u128 {
-    (x as i128 * x as i128) as u128
-}
-
-fn norm2(x: [i64; 3]) -> u128 {
-    square(x[0]) + square(x[1]) + square(x[2])
-}
-
 /// `Σ |F|²` (wrapping), the bodies over their limit, and the OR of each `|F|²`'s high word.
 #[inline(always)]
 fn force_norm<C: ClassMap>(
@@ -326,7 +319,7 @@ fn force_norm<C: ClassMap>(
 ) -> (u128, u64, u64) {
     let (mut force2, mut over, mut high) = (0u128, 0u64, 0u64);
     for (k, f) in forces.iter().enumerate() {
-        let f2 = norm2(*f);
+        let f2 = norm2(f);
         high |= (f2 >> 64) as u64;
         force2 = force2.wrapping_add(f2);
         over += u64::from(f2 > fm.limit2[classes.class_of(first + k)]);
@@ -344,7 +337,7 @@ fn speed_norm_and_power(
     let (mut power, mut speed2, mut high) = (0i128, 0u128, 0u64);
     for (f, v) in forces.iter().zip(velocities) {
         let v = v.map(|s| s.to_bits());
-        let v2 = norm2(v);
+        let v2 = norm2(&v);
         high |= (v2 >> 64) as u64;
         speed2 = speed2.wrapping_add(v2);
         let fv = |a: usize| f[a] as i128 * v[a] as i128;
@@ -780,7 +773,7 @@ impl MixBounds {
             keep,
             steer: ((hi << 1) | (lo >> 63) as i64, (lo & (u64::MAX >> 1)) as i64),
             force: 1 << (61 - hi_bits).min(49),
-            speed: 1 << (63 - limit.leading_zeros()),
+            speed: crate::units::floor_power_of_two(limit) as i64,
         })
     }
 

@@ -25,7 +25,7 @@ pub fn separation(xi: &[Length; 3], xj: &[Length; 3], box_len: [i64; 2]) -> [i64
     d
 }
 
-/// Squared length of a raw Length vector (twice the Length fraction).
+/// Squared length of a raw 3-vector (a separation, a force or a velocity): exact in a u128.
 #[inline(always)]
 pub fn norm2(d: &[i64; 3]) -> u128 {
     let sq = |x: i64| (x as i128 * x as i128) as u128;

@@ -38,6 +38,17 @@ pub const KICK_FRAC: u32 = 60;
 /// Fractional bits of reciprocals (`1/r` uses 31, the damping divisor 62).
 pub const RECIP_FRAC: u32 = 62;
 
+/// The largest power of two at most `x` (0 for 0): the bound of a quick range test, which
+/// checks `x + bound < 2 bound` for all components at once with one `or`.
+#[inline(always)]
+pub(crate) const fn floor_power_of_two(x: u64) -> u64 {
+    if x == 0 {
+        0
+    } else {
+        1 << (63 - x.leading_zeros())
+    }
+}
+
 /// `(a · b) >> shift`, rounded to nearest (ties towards +∞), as `i128`.
 #[inline(always)]
 pub const fn mul_round(a: i64, b: i64, shift: u32) -> i128 {

@@ -99,18 +99,9 @@ pub(super) fn lean_kick(gravity_kick: i64, limit: i64) -> Option<LeanKick> {
     (limit < 1 << 62).then_some(())?;
     Some(LeanKick {
         gravity: lean_gravity(gravity_kick)?,
-        speed: speed_bound(limit),
+        speed: crate::units::floor_power_of_two(limit.max(0) as u64),
         limit,
     })
-}
-
-/// A power of two at most `limit` (`0` for a limit below 1).
-fn speed_bound(limit: i64) -> u64 {
-    if limit <= 0 {
-        0
-    } else {
-        1 << (63 - limit.leading_zeros())
-    }
 }
 
 #[cfg(test)]

@@ -946,13 +946,8 @@ impl QuickSkinTest {
     /// The test for the model's `axis_half_skin` (with `3 t² ≤ (skin / 2)²`) and
     /// `half_skin2`.
     fn new(axis_half_skin: u64, half_skin2: u128) -> Self {
-        let t = axis_half_skin;
         QuickSkinTest {
-            bound: if t == 0 {
-                0
-            } else {
-                1 << (63 - t.leading_zeros())
-            },
+            bound: crate::units::floor_power_of_two(axis_half_skin),
             half_skin2,
         }
     }
