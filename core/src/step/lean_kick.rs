@@ -88,17 +88,14 @@ impl LeanKick {
     }
 }
 
-/// The lean kick's weight: the model's, if below `2^60` in magnitude.
-fn lean_gravity(gravity_kick: i64) -> Option<i64> {
-    (gravity_kick.unsigned_abs() < 1 << CHANGE_BITS).then_some(gravity_kick)
-}
-
 /// The lean kick for a model's weight (`None` from `2^60`) and speed limit (`None` from
 /// `2^62`).
 pub(super) fn lean_kick(gravity_kick: i64, limit: i64) -> Option<LeanKick> {
-    (limit < 1 << 62).then_some(())?;
+    if gravity_kick.unsigned_abs() >= 1 << CHANGE_BITS || limit >= 1 << 62 {
+        return None;
+    }
     Some(LeanKick {
-        gravity: lean_gravity(gravity_kick)?,
+        gravity: gravity_kick,
         speed: crate::units::floor_power_of_two(limit.max(0) as u64),
         limit,
     })
