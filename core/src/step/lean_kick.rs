@@ -104,29 +104,7 @@ pub(super) fn lean_kick(gravity_kick: i64, limit: i64) -> Option<LeanKick> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::Model;
-    use crate::units::{Length, Ratio, Speed};
-
-    fn model() -> Model {
-        let radii = [Length::from_num(0.5)];
-        let masses = [Ratio::ONE];
-        Model::new(&crate::ModelSpec {
-            radii: &radii,
-            masses: &masses,
-            box_x: Length::from_num(20),
-            box_y: Length::from_num(20),
-            damping: Ratio::from_num(0.1),
-            damping_ratio_cap: Ratio::ZERO,
-            drag: Ratio::ZERO,
-            dt: Ratio::from_num(0.05),
-            skin: Length::from_num(0.2),
-            wall_mass: Ratio::from_num(1000),
-            wall_load: crate::units::Force::from_num(0.01),
-            wall_speed_cap: Speed::ZERO,
-            gravity_kick: Speed::ZERO,
-        })
-        .expect("a valid model")
-    }
+    use crate::units::{Ratio, Speed};
 
     /// The lean kick gives the general kick's velocity wherever it takes a particle, and
     /// declines a particle inside its bounds only where the general kick fails (a speed past
@@ -135,7 +113,7 @@ mod tests {
     #[test]
     fn the_lean_kick_is_the_general_kick() {
         let mut next = crate::test_rng::xorshift(0x6a09_e667_f3bc_c908);
-        let mut m = model();
+        let mut m = super::super::one_class_model(Ratio::from_num(0.1));
         let (mut taken, mut declined, mut refused) = (0u32, 0u32, 0u32);
         for round in 0..200_000u32 {
             let mut decade = |max: u64| (next() >> (next() % 64)) % max.max(1);

@@ -974,6 +974,29 @@ pub fn drift_wall(model: &Model, wall: &mut crate::state::TopWall, vz: Speed) {
     );
 }
 
+/// A one-class test model (spheres of radius 0.5 and mass 1 in a 20 × 20 box, dt 0.05) with
+/// the dashpot coefficient `damping`.
+#[cfg(test)]
+fn one_class_model(damping: crate::units::Ratio) -> Model {
+    use crate::units::{Length, Ratio};
+    Model::new(&crate::ModelSpec {
+        radii: &[Length::from_num(0.5)],
+        masses: &[Ratio::ONE],
+        box_x: Length::from_num(20),
+        box_y: Length::from_num(20),
+        damping,
+        damping_ratio_cap: Ratio::ZERO,
+        drag: Ratio::ZERO,
+        dt: Ratio::from_num(0.05),
+        skin: Length::from_num(0.2),
+        wall_mass: Ratio::from_num(1000),
+        wall_load: crate::units::Force::from_num(0.01),
+        wall_speed_cap: Speed::ZERO,
+        gravity_kick: Speed::ZERO,
+    })
+    .expect("a valid model")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1050,24 +1073,7 @@ mod tests {
     fn the_drift_lanes_move_as_the_scalar_loop() {
         use crate::units::{Length, Ratio};
         use std::vec::Vec;
-        let radii = [Length::from_num(0.5)];
-        let masses = [Ratio::ONE];
-        let model = Model::new(&crate::ModelSpec {
-            radii: &radii,
-            masses: &masses,
-            box_x: Length::from_num(20),
-            box_y: Length::from_num(20),
-            damping: Ratio::ZERO,
-            damping_ratio_cap: Ratio::ZERO,
-            drag: Ratio::ZERO,
-            dt: Ratio::from_num(0.05),
-            skin: Length::from_num(0.2),
-            wall_mass: Ratio::from_num(1000),
-            wall_load: crate::units::Force::from_num(0.01),
-            wall_speed_cap: Speed::ZERO,
-            gravity_kick: Speed::ZERO,
-        })
-        .expect("a valid model");
+        let model = one_class_model(Ratio::ZERO);
         if !model.lanes {
             return; // No IFMA here: the scalar loop is the only path.
         }
