@@ -288,6 +288,38 @@ fn interrupted_packing_resumes_from_its_checkpoint_to_the_same_bits() {
     let _ = fs::remove_dir_all(&cut);
 }
 
+/// The Verlet skin changes how often the neighbour list is rebuilt, not the bits, so it is
+/// not part of the job: a packing stopped at one skin resumes at another (its checkpoint is
+/// accepted) and ends in the state hash of a run at the default skin straight through.
+#[test]
+fn the_skin_changes_neither_the_bits_nor_the_job() {
+    let base = tmp("skin-ref");
+    let cut = tmp("skin-cut");
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["run", "--alpha", "1", "--out", out.to_str().unwrap()];
+        args.extend_from_slice(SMALL);
+        args.extend_from_slice(extra);
+        host(&args)
+    };
+    let full = run(&base, &[]);
+    assert_eq!(full.code, 0, "{}", full.stderr);
+    let stopped = run(&cut, &["--skin", "0.05", "--max-steps", "30000"]);
+    assert_eq!(stopped.code, 1, "expected a checkpoint: {}", stopped.stderr);
+    assert!(cut.join("alpha-1/checkpoint.bin").exists());
+    // Without --restart a packing of another job would be refused (exit code 2).
+    let resumed = run(&cut, &["--skin", "0.6"]);
+    assert_eq!(resumed.code, 0, "{}", resumed.stderr);
+    let hash = |o: &str| {
+        o.lines()
+            .nth(1)
+            .and_then(|l| l.split(',').next_back())
+            .map(str::to_string)
+    };
+    assert_eq!(hash(&resumed.stdout), hash(&full.stdout), "state hash");
+    let _ = fs::remove_dir_all(&base);
+    let _ = fs::remove_dir_all(&cut);
+}
+
 /// A packing finished by a protocol without the settle phase (as every packing before it
 /// was), rerun with it, settles from its final checkpoint and ends in the bits of a run that
 /// settled in one go; its stale result row is replaced.

@@ -3,7 +3,7 @@
 //! exactly), floats are written in a form that reads back to the same bits, unknown keys and
 //! sections are refused, and every error names the file, the line and what is allowed.
 
-use crate::config::keys::{find, Key, Value, KEYS};
+use crate::config::keys::{find, Key, Role, Value, KEYS};
 use crate::config::RunConfig;
 use crate::error::{show, InputError};
 use crate::setup::sizes::{GivenSizes, Sizes};
@@ -25,6 +25,20 @@ const BEFORE_THE_KEY: &[(&str, &str, Value, bool)] = &[
     ("relax", "fire_wall", Value::Name("shared"), true),
     ("relax", "approach_phi", Value::Real(0.0), true),
 ];
+
+/// Keys that once counted in the job hash and were then found never to change the bits
+/// ([`Role::Speed`](crate::config::keys::Role::Speed)), with the value every record had
+/// then: the hash takes that value whatever the setting, so those records keep their hash.
+const LEFT_THE_JOB: &[(&str, &str, Value)] = &[("numerics", "skin", Value::Real(0.15))];
+
+/// The value the job hash takes for a [`Role::Speed`](crate::config::keys::Role::Speed) key
+/// that was once part of the job (`None`: the key adds nothing).
+pub fn hashed_as(key: &Key) -> Option<Value> {
+    LEFT_THE_JOB
+        .iter()
+        .find(|&&(section, name, _)| key.section == section && key.name == name)
+        .map(|&(_, _, v)| v)
+}
 
 /// Whether `key` at `value` is left out of the job hash: the value of records written before
 /// the key existed, for a key whose hash counts only from then on.
@@ -351,8 +365,9 @@ pub fn write_commented(config: &RunConfig) -> String {
     render(config, true)
 }
 
-/// The keys in which two configurations differ, as `section.key old -> new` (for the message
-/// that refuses to replace a packing).
+/// The keys of the job in which two configurations differ, as `section.key old -> new` (for
+/// the message that refuses to replace a packing; the step limit and the skin, which may
+/// differ within one job, are left out).
 pub fn differences(old: &RunConfig, new: &RunConfig) -> Vec<String> {
     let shown = |v: Value| match v {
         Value::Real(f) => show(f),
@@ -360,6 +375,7 @@ pub fn differences(old: &RunConfig, new: &RunConfig) -> Vec<String> {
         Value::Name(n) => n.to_string(),
     };
     KEYS.iter()
+        .filter(|k| !matches!(k.role, Role::StopOnly | Role::Speed))
         .filter_map(|k| {
             let (a, b) = ((k.get)(old), (k.get)(new));
             let name = if k.section.is_empty() {
@@ -503,6 +519,8 @@ mod tests {
         let mut b = base();
         b.numerics.dt_factor = 0.5;
         b.seed = 3;
+        b.numerics.skin = 0.3;
+        b.stop.max_steps = 7;
         let d = differences(&base(), &b);
         assert_eq!(d, ["seed 1 -> 3", "numerics.dt_factor 0.02 -> 0.5"]);
         b.stop.ke_tol = 1e-300;

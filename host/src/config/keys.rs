@@ -39,6 +39,9 @@ pub enum Role {
     Settle,
     /// Only decides when to give up: not part of the job.
     StopOnly,
+    /// Only decides how fast the packing is computed, never its bits: not part of the job
+    /// (its hash takes the value its records had while it was one, [`crate::config::file::hashed_as`]).
+    Speed,
     /// The relaxation's: part of the job when it relaxes with FIRE, not part of a damped one
     /// (whose trajectory they do not touch).
     Relax,
@@ -163,7 +166,7 @@ pub const KEYS: &[Key] = &[
     key!("physics", "d_max", "d-max", real, Compaction, "Largest diameter d_max, m (default: 1e-3 k_n / (4 sigma), so delta_max/d_max ~ 1e-3).", |c| c.physics.d_max),
     key!("physics", "gravity", "gravity", real, Compaction, "Gravity along -z on the particles, m/s^2 (the paper's protocol has none; the top wall's load stays sigma_zz alone).", |c| c.physics.gravity),
     key!("numerics", "dt_factor", "dt-factor", real, Compaction, "Time step as a fraction of the smallest-pair contact time.", |c| c.numerics.dt_factor),
-    key!("numerics", "skin", "skin", real, Compaction, "Verlet skin, in d_min.", |c| c.numerics.skin),
+    key!("numerics", "skin", "skin", real, Speed, "Verlet skin, in d_min: how far the neighbour list looks past contact, so how often it is rebuilt; the same bits for any value.", |c| c.numerics.skin),
     key!("numerics", "wall_mass_ratio", "wall-mass-ratio", real, Compaction, "Top wall mass as a fraction of the total particle mass.", |c| c.numerics.wall_mass_ratio),
     key!("numerics", "gas_fraction", "gas-fraction", real, Compaction, "Packing fraction of the initial random gas.", |c| c.numerics.gas_fraction),
     key!("numerics", "damping_ratio_cap", "damping-ratio-cap", real, Compaction, "Cap on each contact's damping ratio (0 = apply c_n literally).", |c| c.numerics.damping_ratio_cap),

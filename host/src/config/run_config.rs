@@ -2,7 +2,7 @@
 //! as TOML next to the results so the packing can be rerun exactly and a resume can check it
 //! is continuing the same job.
 
-use crate::config::file::keeps_the_old_hash;
+use crate::config::file::{hashed_as, keeps_the_old_hash};
 use crate::config::keys::{Role, KEYS};
 use crate::io::checkpoint::JobId;
 use crate::protocol::{Method, RelaxSettings, StopCriterion};
@@ -110,7 +110,8 @@ impl RunConfig {
 
     /// The job this configuration describes: hashes of every input that can change its
     /// trajectory. `--max-steps` only decides when to give up, so it is left out: raising it
-    /// continues the same job. The `[relax]` keys are part of a FIRE job only (a damped job's
+    /// continues the same job; nor does the Verlet skin count, which changes only how often
+    /// the neighbour list is rebuilt. The `[relax]` keys are part of a FIRE job only (a damped job's
     /// hash is the one it had before they existed), and a FIRE job shares its compaction with
     /// no other job: its compaction ends at its own trigger. A key added after records existed
     /// is left out at the value those records mean (law 1's `contact_law`, FIRE's shared
@@ -127,6 +128,12 @@ impl RunConfig {
             }
             match key.role {
                 Role::StopOnly => continue,
+                Role::Speed => {
+                    if let Some(v) = hashed_as(key) {
+                        h.add(key.name, v.bits());
+                    }
+                    continue;
+                }
                 Role::Relax if !fire => continue,
                 Role::Settle if compaction.is_none() => compaction = Some(h.finish()),
                 _ => {}
@@ -197,12 +204,12 @@ pub fn init_fnv(bytes: &[u8]) -> u64 {
 mod tests {
     use super::*;
 
-    /// Raising `max_steps` keeps the job; every input that changes the trajectory changes
-    /// it. Under the damped method the settle settings change the job but not the compaction,
+    /// Raising `max_steps` or changing the skin keeps the job; every input that changes the
+    /// trajectory changes it. Under the damped method the settle settings change the job but not the compaction,
     /// and the `[relax]` keys change nothing (its hash is the one it had before they existed);
     /// under FIRE they change the job, and the compaction is the job's own.
     #[test]
-    fn the_job_hash_leaves_out_only_the_step_limit() {
+    fn the_job_hash_leaves_out_the_step_limit_and_the_skin() {
         type Change = (&'static str, fn(&mut RunConfig));
         let changes: Vec<Change> = vec![
             ("alpha", |c| c.alpha = 2.0),
@@ -217,7 +224,6 @@ mod tests {
             ("d_max", |c| c.physics.d_max *= 2.0),
             ("gravity", |c| c.physics.gravity = 9.81),
             ("dt_factor", |c| c.numerics.dt_factor /= 2.0),
-            ("skin", |c| c.numerics.skin /= 2.0),
             ("wall_mass_ratio", |c| c.numerics.wall_mass_ratio /= 2.0),
             ("gas_fraction", |c| c.numerics.gas_fraction /= 2.0),
             ("damping_ratio_cap", |c| c.numerics.damping_ratio_cap /= 2.0),
@@ -249,12 +255,17 @@ mod tests {
             ("settle_drag", |c| c.stop.settle_drag = 0.0),
             ("wall_tol", |c| c.stop.wall_tol = 0.0),
         ];
+        // The default job (FIRE, α = 1, 25,000 spheres, seed 1) keeps the hash its records
+        // were written with, `results/paper-fire/sweep.toml`'s first, from before the skin
+        // left the job.
+        assert_eq!(RunConfig::default().identity().job, 0x9614_c4b3_e8a5_f11d);
         for method in [Method::Damped, Method::Fire] {
             let mut base = RunConfig::default();
             base.relax.method = method;
             let id = base.identity();
             let mut c = base.clone();
             c.stop.max_steps += 1;
+            c.numerics.skin /= 2.0;
             assert_eq!(c.identity(), id);
             let changed = |change: &fn(&mut RunConfig)| {
                 let mut c = base.clone();
