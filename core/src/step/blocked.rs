@@ -4,7 +4,7 @@
 //! error, as the entry-by-entry kernel ([`super::forces_range`]): an entry the lanes do not
 //! take goes through that kernel's own code.
 
-use super::{Particle, WallSums};
+use super::forces::{Particle, WallSums};
 use crate::classes::ClassMap;
 use crate::error::Error;
 use crate::image::{self, listed_separation};

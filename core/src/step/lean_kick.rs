@@ -160,9 +160,9 @@ mod tests {
             let in_bounds = f
                 .iter()
                 .all(|x| (-(force as i128)..force as i128).contains(&(*x as i128)));
-            let recip = (b != 0).then(|| super::super::damp_reciprocal(b));
+            let recip = (b != 0).then(|| crate::step::kick::damp_reciprocal(b));
             let damped = lean.velocity::<true>(f, v, (kick, force), recip);
-            let general = super::super::kick_particle::<true>(&m, 0, 7, f, speeds, b);
+            let general = crate::step::kick::kick_particle::<true>(&m, 0, 7, f, speeds, b);
             match damped {
                 Some(nv) => {
                     assert_eq!(general, Ok(nv), "round {round}");
@@ -176,7 +176,7 @@ mod tests {
             }
             // Undamped: no division, whatever the sum.
             let undamped = lean.velocity::<false>(f, v, (kick, force), None);
-            let general = super::super::kick_particle::<false>(&m, 0, 7, f, speeds, b);
+            let general = crate::step::kick::kick_particle::<false>(&m, 0, 7, f, speeds, b);
             if let Some(nv) = undamped {
                 assert_eq!(general, Ok(nv), "round {round}, undamped");
             } else if in_bounds {

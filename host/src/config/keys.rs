@@ -40,7 +40,7 @@ pub enum Role {
     /// Only decides when to give up: not part of the job.
     StopOnly,
     /// Only decides how fast the packing is computed, never its bits: not part of the job
-    /// (its hash takes the value its records had while it was one, [`crate::config::file::hashed_as`]).
+    /// (its hash takes the value its records had while it was one, `config::file::hashed_as`).
     Speed,
     /// The relaxation's: part of the job when it relaxes with FIRE, not part of a damped one
     /// (whose trajectory they do not touch).
