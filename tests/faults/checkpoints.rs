@@ -77,7 +77,7 @@ fn foreign_and_damaged_checkpoints_are_refused() {
     for at in [40, 48, 56, 100, good.len() - 1] {
         let mut b = good.clone();
         b[at] ^= 0x01;
-        cases.push((b, "its checksum does not match"));
+        cases.push((b, "checkpoint.bin is damaged: its checksum does not match"));
     }
     let mut forged = good.clone();
     forged[24..32].copy_from_slice(&u64::MAX.to_le_bytes());

@@ -68,7 +68,7 @@ impl fmt::Display for CheckpointError {
                 "truncated or padded: the header announces {expected} bytes, the file has {found}"
             ),
             CheckpointError::Checksum => {
-                f.write_str("its checksum does not match: the file was changed or damaged")
+                f.write_str("damaged: its checksum does not match (the file changed after it was written)")
             }
             CheckpointError::Field(what) => write!(f, "malformed: {what}"),
             CheckpointError::OtherJob { found, expected } => write!(
