@@ -25,7 +25,7 @@ pub const FIRE_MEASURED_PARTICLES: usize = 3000;
 pub fn fire_size_note(particles: usize) -> Option<String> {
     (particles > FIRE_MEASURED_PARTICLES).then(|| {
         format!(
-            "note: --relax fire is validated up to {FIRE_MEASURED_PARTICLES} particles; at 25000 it took 2.1x (alpha 1) and 1.4x (alpha 5) the damped end's steps to a packing balanced a hundred times better, whose statistics differ from the damped end's (REPRODUCTION.md); --relax damped is the paper's protocol at --particles {particles}"
+            "note: --relax fire is validated up to {FIRE_MEASURED_PARTICLES} particles; at 25000 it took 2.1x (alpha 1), 3.4x (alpha 2), 2.4x (alpha 3) and 1.4x (alpha 5) the damped end's steps to a packing balanced a hundred times better, whose statistics differ from the damped end's (REPRODUCTION.md); --relax damped is the paper's protocol at --particles {particles}"
         )
     })
 }
