@@ -1035,12 +1035,12 @@ fn host_stderr(args: &[&str]) -> (Option<i32>, String) {
     )
 }
 
-/// Beyond the particle number the FIRE end is validated at, a run says so on
-/// stderr before it starts, and points to the damped end; at that number, or with the damped
-/// end, it does not.
+/// Beyond the particle number up to which the FIRE end is measured to be the faster one, a run
+/// says so on stderr before it starts, and points to the damped end; at that number, or with
+/// the damped end, it does not.
 #[test]
 fn a_fire_job_beyond_its_measured_size_says_so() {
-    let note = "note: --relax fire is validated up to 3000 particles";
+    let note = "note: above 3000 particles the FIRE end can take more steps than --relax damped";
     for (particles, relax, noted) in [
         ("3001", "fire", true),
         ("3000", "fire", false),
@@ -1066,7 +1066,7 @@ fn a_fire_job_beyond_its_measured_size_says_so() {
             "{particles} {relax}: {stderr}"
         );
         if noted {
-            assert!(stderr.contains("--relax damped is the paper's protocol at --particles 3001"));
+            assert!(stderr.contains("(REPRODUCTION.md); --particles is 3001"));
         }
         let _ = fs::remove_dir_all(&out);
     }
