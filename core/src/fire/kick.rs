@@ -172,7 +172,8 @@ pub(super) fn kick_one(
 
 /// [`kick_each`] with [`mixed_velocity`] for the lean update, eight particles at a time on
 /// the IFMA lanes where they take them (the same bits: `lanes::mixed_velocities` gives
-/// `mixed_velocity`'s values or declines), the rest one by one.
+/// `mixed_velocity`'s values or declines), the rest one by one. The lanes read the forces and
+/// velocities where they lie when the velocities are one slice, else from a copy.
 #[cfg(target_arch = "x86_64")]
 #[allow(clippy::too_many_arguments)]
 fn kick_mixed_lanes<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
@@ -187,44 +188,53 @@ fn kick_mixed_lanes<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
     steer: (i64, u64),
     limit: u64,
 ) -> Result<(), Error> {
-    use crate::lanes::KICK_GROUP;
-    const GROUP: usize = KICK_GROUP / 3;
+    use crate::lanes::DRIFT_GROUP as GROUP;
+    // Groups whose classes are written a batch ahead of the lanes' loads of them (a load
+    // right after the stores it reads would wait for them).
+    const GROUPS: usize = 8;
     let kicks = scaled_kicks(fm, mv);
     let lean = |f, v, k| mixed_velocity(f, v, k, keep, steer, limit);
     let n = forces.len().min(velocities.count());
-    let mut start = 0;
-    while start < n {
-        let end = (start + GROUP).min(n);
-        let group = &mut forces[start..end];
-        let (mut f, mut v, mut k) = ([0i64; KICK_GROUP], [0i64; KICK_GROUP], [0i64; KICK_GROUP]);
-        let mut class = [0usize; GROUP];
-        for (p, fp) in group.iter().enumerate() {
-            let vp = velocities.at(start + p).map(|s| s.to_bits());
-            class[p] = classes.class_of(first + start + p);
-            for a in 0..3 {
-                (f[3 * p + a], v[3 * p + a], k[3 * p + a]) = (fp[a], vp[a], kicks[class[p]]);
-            }
+    let slice = velocities.as_slice();
+    let mut k = 0;
+    while k + GROUP <= n {
+        let groups = ((n - k) / GROUP).min(GROUPS);
+        let mut class = [0i64; GROUPS * GROUP];
+        for (p, c) in class.iter_mut().enumerate().take(groups * GROUP) {
+            *c = classes.class_of(first + k + p) as i64;
         }
-        let laned = if group.len() == GROUP {
-            crate::lanes::mixed_velocities(&f, &v, &k, keep, steer, limit)
-        } else {
-            None
-        };
-        match laned {
-            Some(out) => {
-                for (p, fp) in group.iter_mut().enumerate() {
-                    *fp = [out[3 * p], out[3 * p + 1], out[3 * p + 2]];
+        for g in 0..groups {
+            let o = k + g * GROUP;
+            let c = class[g * GROUP..]
+                .first_chunk::<GROUP>()
+                .unwrap_or(&[0; GROUP]);
+            let copy: [[Speed; 3]; GROUP];
+            let v = match slice.and_then(|s| s[o..].first_chunk::<GROUP>()) {
+                Some(v) => v,
+                None => {
+                    copy = core::array::from_fn(|p| velocities.at(o + p));
+                    &copy
+                }
+            };
+            let Some(group) = forces[o..].first_chunk_mut::<GROUP>() else {
+                break;
+            };
+            match crate::lanes::mixed_velocities(group, v, c, &kicks, keep, steer, limit) {
+                Some(out) => *group = out,
+                None => {
+                    for p in 0..GROUP {
+                        let vp = v[p].map(|s| s.to_bits());
+                        let (cp, i) = (c[p] as usize, first + o + p);
+                        group[p] = kick_one(model, fm, mv, &kicks, cp, i, group[p], vp, &lean)?;
+                    }
                 }
             }
-            None => {
-                for (p, fp) in group.iter_mut().enumerate() {
-                    let i = first + start + p;
-                    let vp = [v[3 * p], v[3 * p + 1], v[3 * p + 2]];
-                    *fp = kick_one(model, fm, mv, &kicks, class[p], i, *fp, vp, &lean)?;
-                }
-            }
         }
-        start = end;
+        k += groups * GROUP;
+    }
+    for (p, f) in forces.iter_mut().enumerate().take(n).skip(k) {
+        let (i, v) = (first + p, velocities.at(p).map(|s| s.to_bits()));
+        *f = kick_one(model, fm, mv, &kicks, classes.class_of(i), i, *f, v, &lean)?;
     }
     Ok(())
 }
@@ -382,7 +392,7 @@ mod tests {
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn the_mixing_lanes_agree_with_the_lean_kick() {
-        use crate::lanes::KICK_GROUP;
+        const KICK_GROUP: usize = 3 * crate::lanes::DRIFT_GROUP;
         if !crate::lanes::available() {
             return;
         }
@@ -416,7 +426,6 @@ mod tests {
                 0 => 1 << 51, // ties of the kick's rounding, for odd forces
                 _ => (next() >> (1 + next() % 20)) as i64,
             });
-            let k: [i64; KICK_GROUP] = core::array::from_fn(|c| kp[c / 3]);
             let keep = match round % 7 {
                 0 => 1 << 32,
                 1 => 1 << 31, // ties of the mixing's rounding, for odd speeds
@@ -436,14 +445,19 @@ mod tests {
                 let vp = [v[3 * p], v[3 * p + 1], v[3 * p + 2]];
                 mixed_velocity(fp, vp, kp[p], keep, steer, limit)
             });
-            match crate::lanes::mixed_velocities(&f, &v, &k, keep, steer, limit) {
+            // The eight particles as the kernel holds them, each its own class.
+            let fg: [[i64; 3]; 8] =
+                core::array::from_fn(|p| [f[3 * p], f[3 * p + 1], f[3 * p + 2]]);
+            let vg: [[Speed; 3]; 8] = core::array::from_fn(|p| {
+                [v[3 * p], v[3 * p + 1], v[3 * p + 2]].map(Speed::from_bits)
+            });
+            let class: [i64; 8] = core::array::from_fn(|p| p as i64);
+            let mut kicks = [0i64; MAX_CLASSES];
+            kicks[..8].copy_from_slice(&kp);
+            match crate::lanes::mixed_velocities(&fg, &vg, &class, &kicks, keep, steer, limit) {
                 Some(out) => {
                     for p in 0..8 {
-                        assert_eq!(
-                            scalar[p],
-                            Some([out[3 * p], out[3 * p + 1], out[3 * p + 2]]),
-                            "round {round} particle {p}"
-                        );
+                        assert_eq!(scalar[p], Some(out[p]), "round {round} particle {p}");
                     }
                     agreed += 1;
                 }

@@ -7,8 +7,7 @@
 #![allow(unsafe_code)]
 
 use super::{
-    Block, Drift, LaneLaws, BLOCK, DOT_RANGE, DRIFT_GROUP, G_RANGE, KICK_GROUP, LANES, NO_LANE,
-    PACKED_FIELD,
+    Block, Drift, LaneLaws, BLOCK, DOT_RANGE, DRIFT_GROUP, G_RANGE, LANES, NO_LANE, PACKED_FIELD,
 };
 use crate::model::MAX_CLASSES;
 
@@ -676,6 +675,14 @@ fn drift_lanes<const BACK: bool>(
     (k, moved)
 }
 
+/// The particle of each of a kick group's three vectors' eight coordinates (eight particles'
+/// x, y, z in a row).
+const KICK_OWNER: [[i64; 8]; 3] = [
+    [0, 0, 0, 1, 1, 1, 2, 2],
+    [2, 3, 3, 3, 4, 4, 4, 5],
+    [5, 5, 6, 6, 6, 7, 7, 7],
+];
+
 /// [`super::kicked_velocities`]: `available()` must hold (see above).
 #[inline]
 pub(super) fn kicked_velocities<const DAMPED: bool>(
@@ -713,12 +720,7 @@ fn kicked_lanes<const DAMPED: bool>(
     limit: u64,
     out: &mut [[i64; 3]; DRIFT_GROUP],
 ) -> bool {
-    // The particle of each of a vector's eight coordinates, and the vector's z coordinates.
-    const OWNER: [[i64; 8]; 3] = [
-        [0, 0, 0, 1, 1, 1, 2, 2],
-        [2, 3, 3, 3, 4, 4, 4, 5],
-        [5, 5, 6, 6, 6, 7, 7, 7],
-    ];
+    // The vector's z coordinates.
     const Z: [__mmask8; 3] = [0x24, 0x49, 0x92];
     let zero = _mm512_setzero_si512();
     let low = low_limb();
@@ -733,7 +735,7 @@ fn kicked_lanes<const DAMPED: bool>(
     let (f_at, v_at) = (f.as_ptr().cast::<i64>(), v.as_ptr().cast::<i64>());
     let mut bad: __mmask8 = 0;
     for r in 0..3 {
-        let owner = load(OWNER[r].as_ptr());
+        let owner = load(KICK_OWNER[r].as_ptr());
         // SAFETY: `f` and `v` hold 24 i64 each (`Speed` is transparent over i64); vector
         // `r < 3` is eight of them.
         let (fv, vv) = unsafe { (load(f_at.add(8 * r)), load(v_at.add(8 * r))) };
@@ -772,20 +774,22 @@ fn kicked_lanes<const DAMPED: bool>(
 
 /// [`super::mixed_velocities`]: `available()` must hold (see above).
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub(super) fn mixed_velocities(
-    f: &[i64; KICK_GROUP],
-    v: &[i64; KICK_GROUP],
-    k: &[i64; KICK_GROUP],
+    f: &[[i64; 3]; DRIFT_GROUP],
+    v: &[[Speed; 3]; DRIFT_GROUP],
+    class: &[i64; DRIFT_GROUP],
+    kick: &[i64; MAX_CLASSES],
     keep: i64,
     steer: (i64, u64),
     limit: u64,
-) -> Option<[i64; KICK_GROUP]> {
+) -> Option<[[i64; 3]; DRIFT_GROUP]> {
     if !(0..1 << 33).contains(&keep) || !(0..1 << 10).contains(&steer.0) || limit >= 1 << 62 {
         return None;
     }
-    let mut out = [0i64; KICK_GROUP];
+    let mut out = [[0i64; 3]; DRIFT_GROUP];
     // SAFETY: the CPU has AVX-512F and IFMA (see above).
-    let fits = unsafe { mixed_lanes(f, v, k, keep, steer, limit, &mut out) };
+    let fits = unsafe { mixed_lanes(f, v, class, kick, keep, steer, limit, &mut out) };
     fits.then_some(out)
 }
 
@@ -816,14 +820,22 @@ fn signed(r: __m512i, negative: __mmask8) -> __m512i {
 #[allow(clippy::too_many_arguments)]
 #[target_feature(enable = "avx512f,avx512ifma")]
 fn mixed_lanes(
-    f: &[i64; KICK_GROUP],
-    v: &[i64; KICK_GROUP],
-    k: &[i64; KICK_GROUP],
+    f: &[[i64; 3]; DRIFT_GROUP],
+    v: &[[Speed; 3]; DRIFT_GROUP],
+    class: &[i64; DRIFT_GROUP],
+    kick: &[i64; MAX_CLASSES],
     keep: i64,
     steer: (i64, u64),
     limit: u64,
-    out: &mut [i64; KICK_GROUP],
+    out: &mut [[i64; 3]; DRIFT_GROUP],
 ) -> bool {
+    let load = |p: *const i64| {
+        // SAFETY: every pointer below is to eight i64 of an array handed in (unaligned).
+        unsafe { _mm512_loadu_si512(p.cast()) }
+    };
+    let classes = load(class.as_ptr());
+    let (kick_lo, kick_hi) = (load(kick.as_ptr()), load(kick[8..].as_ptr()));
+    let (f_at, v_at) = (f.as_ptr().cast::<i64>(), v.as_ptr().cast::<i64>());
     let zero = _mm512_setzero_si512();
     let low = _mm512_set1_epi64(((1u64 << 52) - 1) as i64);
     let limb = _mm512_set1_epi64(1 << 52);
@@ -834,11 +846,12 @@ fn mixed_lanes(
     let limit_v = _mm512_set1_epi64(limit as i64);
     let mut bad: __mmask8 = 0;
     for r in 0..3 {
-        let at = |a: &[i64; KICK_GROUP]| {
-            // SAFETY: `a` holds 24 i64; vector `r < 3` reads eight of them (unaligned).
-            unsafe { _mm512_loadu_si512(a.as_ptr().add(8 * r).cast()) }
-        };
-        let (fv, vv, kv) = (at(f), at(v), at(k));
+        // SAFETY: `f` and `v` hold 24 i64 each (`Speed` is transparent over i64); vector
+        // `r < 3` is eight of them.
+        let (fv, vv) = unsafe { (load(f_at.add(8 * r)), load(v_at.add(8 * r))) };
+        let owner = load(KICK_OWNER[r].as_ptr());
+        let kv =
+            _mm512_permutex2var_epi64(kick_lo, _mm512_permutexvar_epi64(owner, classes), kick_hi);
         let a = _mm512_abs_epi64(fv);
         let neg = _mm512_cmplt_epi64_mask(fv, zero);
         bad |= _mm512_cmpge_epu64_mask(a, limb);
@@ -905,7 +918,7 @@ fn mixed_lanes(
             _mm512_slli_epi64::<1>(limit_v),
         );
         // SAFETY: `out` holds 24 i64; vector `r < 3` writes eight of them (unaligned).
-        unsafe { _mm512_storeu_si512(out.as_mut_ptr().add(8 * r).cast(), y) };
+        unsafe { _mm512_storeu_si512(out.as_mut_ptr().cast::<i64>().add(8 * r).cast(), y) };
     }
     bad == 0
 }

@@ -241,26 +241,25 @@ pub(crate) fn kicked_velocities<const DAMPED: bool>(
     ifma::kicked_velocities::<DAMPED>(f, v, class, kick, rec, gravity, limit)
 }
 
-/// Coordinates of a FIRE kick group on the lanes: eight particles' three components.
-pub(crate) const KICK_GROUP: usize = 24;
-
 /// FIRE's mixing kick ([`crate::fire`]'s `mixed_velocity`) of eight particles at once, their
-/// forces `f`, velocities `v` and `dt/m` per coordinate `k`, with `1 − α` as `keep` and
-/// `α |v|/|F|` as `steer`; `None` where any coordinate's update would be `None` there, or a
-/// value is past the lanes' ranges (a force or speed of 2^52 or more, a negative `k`, a
-/// `keep` of 2^33 or more, a steering factor's high word of 2^10 or more). Only called where
-/// [`available`] holds.
+/// forces `f` and velocities `v` read where they lie, each particle's class `class` and the
+/// classes' `dt/m` `kick`, with `1 − α` as `keep` and `α |v|/|F|` as `steer`; `None` where any
+/// coordinate's update would be `None` there, or a value is past the lanes' ranges (a force
+/// or speed of 2^52 or more, a negative kick, a `keep` of 2^33 or more, a steering factor's
+/// high word of 2^10 or more). Only called where [`available`] holds.
 #[cfg(target_arch = "x86_64")]
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn mixed_velocities(
-    f: &[i64; KICK_GROUP],
-    v: &[i64; KICK_GROUP],
-    k: &[i64; KICK_GROUP],
+    f: &[[i64; 3]; DRIFT_GROUP],
+    v: &[[crate::units::Speed; 3]; DRIFT_GROUP],
+    class: &[i64; DRIFT_GROUP],
+    kick: &[i64; MAX_CLASSES],
     keep: i64,
     steer: (i64, u64),
     limit: u64,
-) -> Option<[i64; KICK_GROUP]> {
-    ifma::mixed_velocities(f, v, k, keep, steer, limit)
+) -> Option<[[i64; 3]; DRIFT_GROUP]> {
+    ifma::mixed_velocities(f, v, class, kick, keep, steer, limit)
 }
 
 /// Classifies the first `n` entries of `block` (see [`Block`]) on the lanes when `lanes`
