@@ -102,6 +102,9 @@ pub struct FireModel {
     scale_max: u64,
     /// How the wall takes part in the power test.
     wall_power: WallPower,
+    /// Whether the sums of step 1 run on the IFMA lanes (the model's kernel when built: the
+    /// same bits either way).
+    lanes: bool,
 }
 
 impl FireModel {
@@ -170,6 +173,7 @@ impl FireModel {
             wall_limit: spec.wall_limit.to_bits(),
             scale_max: spec.dt_max.to_bits() as u64,
             wall_power: spec.wall_power,
+            lanes: model.lanes,
         })
     }
 }

@@ -191,6 +191,7 @@ mod tests {
             wall_limit: 0,
             scale_max: 10 << 32,
             wall_power: WallPower::Own,
+            lanes: false,
         };
         let mut fire = Fire::default();
         let up = FireSums {

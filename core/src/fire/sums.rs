@@ -101,19 +101,65 @@ fn bounded_sums<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
     // `s` of the bound above, at least 64 for any `n` below 2^62 (larger counts take the
     // checked sums), so that the squares' high words alone decide it.
     let high_bits = (126 - (usize::BITS - n.leading_zeros())).checked_sub(64)?;
-    // Two passes: one over all three sums keeps more 128-bit totals than x86-64 has
-    // registers for, and spills them in every iteration.
-    let (force2, over, force_high) = force_norm(fm, classes, first, forces);
+    // The lanes' whole groups first, where they take them; then two passes: one over all
+    // three sums keeps more 128-bit totals than x86-64 has registers for, and spills them
+    // in every iteration.
+    let lanes = lane_sums(fm, classes, first, forces, velocities);
+    let (m, rest) = (lanes.taken, &forces[lanes.taken..]);
+    let (force2, over, force_high) = force_norm(fm, classes, first + m, rest);
     let (power, speed2, speed_high) = match velocities.as_slice() {
-        Some(slice) => speed_norm_and_power(forces, slice.iter().copied()),
-        None => speed_norm_and_power(forces, (0..n).map(|k| velocities.at(k))),
+        Some(slice) => speed_norm_and_power(rest, slice[m..n].iter().copied()),
+        None => speed_norm_and_power(rest, (m..n).map(|k| velocities.at(k))),
     };
-    ((force_high | speed_high) >> high_bits == 0).then_some(FireSums {
-        power,
-        force2,
-        speed2,
-        over,
+    ((force_high | speed_high | lanes.high) >> high_bits == 0).then_some(FireSums {
+        power: power.wrapping_add(lanes.power),
+        force2: force2.wrapping_add(lanes.force2),
+        speed2: speed2.wrapping_add(lanes.speed2),
+        over: over + lanes.over,
     })
+}
+
+/// The lanes' part of [`bounded_sums`]: wrapping sums as the scalar passes take them.
+#[derive(Debug, Default)]
+struct LaneSums {
+    /// The particles taken, from the first: whole groups, all of them or none.
+    taken: usize,
+    power: i128,
+    force2: u128,
+    speed2: u128,
+    over: u64,
+    /// A bound on the OR of the particles' `|F|²`'s and `|v|²`'s high words.
+    high: u64,
+}
+
+/// [`LaneSums`] of the particles `first..first + forces.len()`, where the model's kernel
+/// runs on the lanes and the velocities are one slice; none taken otherwise.
+#[inline(always)]
+fn lane_sums<C: ClassMap, V: crate::vectors::Vectors<Speed> + ?Sized>(
+    fm: &FireModel,
+    classes: &C,
+    first: usize,
+    forces: &[[i64; 3]],
+    velocities: &V,
+) -> LaneSums {
+    #[cfg(target_arch = "x86_64")]
+    if let (true, Some(slice)) = (fm.lanes, velocities.as_slice()) {
+        let n = forces.len().min(slice.len());
+        if let Some((power, force2, speed2, over)) =
+            crate::lanes::fire_sums(&fm.limit2, classes, first, &forces[..n], &slice[..n])
+        {
+            return LaneSums {
+                taken: n / crate::lanes::DRIFT_GROUP * crate::lanes::DRIFT_GROUP,
+                power,
+                force2,
+                speed2,
+                over,
+                high: (1 << (crate::lanes::FIRE_SUMS_BODY_BITS - 64)) - 1,
+            };
+        }
+    }
+    let _ = (fm, classes, first, forces, velocities);
+    LaneSums::default()
 }
 
 /// `Σ |F|²` (wrapping), the bodies over their limit, and the OR of each `|F|²`'s high word.
@@ -188,6 +234,97 @@ mod tests {
     use crate::fire::{WallPower, SCALE_FRAC};
     use crate::model::MAX_CLASSES;
 
+    /// The lanes' sums are the scalar passes' wherever the lanes take a slice, and they
+    /// decline one only where a coordinate is past their range: magnitudes over many
+    /// decades, both signs, the range's edges, sixteen classes with limits from zero past
+    /// 2^106 and limits equal to a particle's `|F|²` (the comparison's tie).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_lanes_sums_are_the_scalar_sums() {
+        if !crate::lanes::available() {
+            return;
+        }
+        let mut next = crate::test_rng::xorshift(0x2545_f491_4f6c_dd1d);
+        let (mut taken, mut declined) = (0u32, 0u32);
+        for round in 0..3000u32 {
+            let n = (next() % 70) as usize;
+            let bits = 1 + (next() % 53) as u32;
+            let mut value = || -> i64 {
+                let r = next();
+                let m = match (r % 53, round % 8) {
+                    (0, _) => (1 << 52) - 1,
+                    (1, 0) => 1 << 52,
+                    (2, 0) => return i64::MIN,
+                    (3, _) => 0,
+                    _ => ((r >> 8) >> (56 - bits.min(52))) as i64,
+                };
+                if r & 64 == 0 {
+                    m
+                } else {
+                    -m
+                }
+            };
+            let forces: std::vec::Vec<[i64; 3]> =
+                (0..n).map(|_| [value(), value(), value()]).collect();
+            let velocities: std::vec::Vec<[Speed; 3]> = (0..n)
+                .map(|_| [value(), value(), value()].map(Speed::from_bits))
+                .collect();
+            let class: std::vec::Vec<u8> = (0..n).map(|_| (next() % 16) as u8).collect();
+            let mut limit2 = [0u128; MAX_CLASSES];
+            for (c, l) in limit2.iter_mut().enumerate() {
+                *l = match next() % 4 {
+                    0 => u128::from(next()) << (next() % 64),
+                    1 if n > 0 => norm2(&forces[(next() as usize) % n]),
+                    2 => u128::MAX >> (2 + next() % 24),
+                    _ => (c as u128) << (next() % 100),
+                };
+            }
+            let fm = |lanes| FireModel {
+                kick: [0; MAX_CLASSES],
+                wall_kick: 0,
+                limit: [0; MAX_CLASSES],
+                limit2,
+                wall_limit: 0,
+                scale_max: 1 << SCALE_FRAC,
+                wall_power: WallPower::Own,
+                lanes,
+            };
+            let first = (next() % 3) as usize;
+            let mut classes = std::vec![0u8; first];
+            classes.extend_from_slice(&class);
+            let map = crate::PerParticle(&classes);
+            let scalar = bounded_sums(&fm(false), &map, first, &forces, &velocities[..]);
+            let lanes = bounded_sums(&fm(true), &map, first, &forces, &velocities[..]);
+            assert_eq!(lanes, scalar, "round {round}");
+            let whole = n / 8 * 8;
+            match crate::lanes::fire_sums(
+                &limit2,
+                &map,
+                first,
+                &forces[..whole],
+                &velocities[..whole],
+            ) {
+                Some(_) => taken += 1,
+                None => {
+                    let past = |x: &i64| x.unsigned_abs() >= 1 << 52;
+                    assert!(
+                        forces[..whole].iter().flatten().any(past)
+                            || velocities[..whole]
+                                .iter()
+                                .flatten()
+                                .any(|v| past(&v.to_bits())),
+                        "round {round}: declined in range"
+                    );
+                    declined += 1;
+                }
+            }
+        }
+        assert!(
+            taken > 1000 && declined > 100,
+            "{taken} taken, {declined} declined"
+        );
+    }
+
     /// The unchecked sums are the checked sums wherever they are taken, and are declined
     /// past their bound, where `particle_sums` gives the checked sums (or their overflow).
     #[test]
@@ -211,6 +348,7 @@ mod tests {
             wall_limit: 0,
             scale_max: 1 << SCALE_FRAC,
             wall_power: WallPower::Own,
+            lanes: false,
         };
         let (mut taken, mut declined) = (0u32, 0u32);
         for round in 0..400u32 {

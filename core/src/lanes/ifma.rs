@@ -1,7 +1,6 @@
 //! The lanes on AVX-512F and IFMA (`vpmadd52luq`, `vpmadd52huq`: 52 × 52-bit products, low
-//! and high halves): the force kernel's contact tests, a dynamic step's kick, the drift and
-//! FIRE's mixing kick; and
-//! the blocked kernel's prefetch hint. The only `unsafe` code of the crate: the feature test's `xgetbv`,
+//! and high halves): the force kernel's contact tests, a dynamic step's kick, the drift,
+//! FIRE's sums and mixing kick; and the blocked kernel's prefetch hint. The only `unsafe` code of the crate: the feature test's `xgetbv`,
 //! the calls into the `target_feature` functions, their loads, gathers and stores, each on
 //! memory of a reference it is given, and `prefetcht0`.
 #![allow(unsafe_code)]
@@ -921,4 +920,167 @@ fn mixed_lanes(
         unsafe { _mm512_storeu_si512(out.as_mut_ptr().cast::<i64>().add(8 * r).cast(), y) };
     }
     bad == 0
+}
+
+/// Groups between two folds of FIRE's sums' lanes into 128-bit totals: a lane then holds at
+/// most 3 · 1024 values below 2^52 (or 1024 below 3 · 2^52), less than 2^64.
+const FOLD_GROUPS: usize = 1024;
+
+/// The lanes of a group's three coordinate vectors that hold its eight particles' x, y and
+/// z: the first five or six from the first two vectors (`permutex2var`), the rest (the mask's
+/// lanes) from the third.
+const AXIS_FROM_TWO: [[i64; 8]; 3] = [
+    [0, 3, 6, 9, 12, 15, 0, 0],
+    [1, 4, 7, 10, 13, 0, 0, 0],
+    [2, 5, 8, 11, 14, 0, 0, 0],
+];
+const AXIS_FROM_THIRD: [[i64; 8]; 3] = [
+    [0, 0, 0, 0, 0, 0, 2, 5],
+    [0, 0, 0, 0, 0, 0, 3, 6],
+    [0, 0, 0, 0, 0, 1, 4, 7],
+];
+const AXIS_THIRD_LANES: [__mmask8; 3] = [0xc0, 0xe0, 0xe0];
+
+/// [`super::fire_sums`]: `available()` must hold (see above).
+#[inline]
+pub(super) fn fire_sums<C: crate::classes::ClassMap>(
+    limit2: &[u128; MAX_CLASSES],
+    classes: &C,
+    first: usize,
+    forces: &[[i64; 3]],
+    velocities: &[[Speed; 3]],
+) -> Option<(i128, u128, u128, u64)> {
+    // A particle's |F|² is below 2^106 on the lanes, so a limit past it compares as 2^106;
+    // then both limbs fit a lane.
+    let clamped = limit2.map(|l| l.min(1 << super::FIRE_SUMS_BODY_BITS));
+    let limit_hi = clamped.map(|l| (l >> LIMB) as u64);
+    let limit_lo = clamped.map(|l| (l & ((1 << LIMB) - 1)) as u64);
+    let groups = forces.len().min(velocities.len()) / DRIFT_GROUP;
+    // SAFETY: the CPU has AVX-512F and IFMA (see above).
+    unsafe {
+        fire_sums_lanes(
+            &limit_hi,
+            &limit_lo,
+            classes,
+            first,
+            &forces[..groups * DRIFT_GROUP],
+            &velocities[..groups * DRIFT_GROUP],
+        )
+    }
+}
+
+/// The sums of [`fire_sums`] over `forces` and `velocities` (whole groups, as many of each)
+/// in 52-bit limbs: each product of two magnitudes below 2^52 is its low and high limb,
+/// added into lanes that fold into 128-bit totals every [`FOLD_GROUPS`] groups; a product's
+/// sign picks the positive or the negative total of the power.
+#[target_feature(enable = "avx512f,avx512ifma")]
+fn fire_sums_lanes<C: crate::classes::ClassMap>(
+    limit_hi: &[u64; MAX_CLASSES],
+    limit_lo: &[u64; MAX_CLASSES],
+    classes: &C,
+    first: usize,
+    forces: &[[i64; 3]],
+    velocities: &[[Speed; 3]],
+) -> Option<(i128, u128, u128, u64)> {
+    let load = |p: *const i64| {
+        // SAFETY: every pointer below is to eight i64 of a slice or array handed in.
+        unsafe { _mm512_loadu_si512(p.cast()) }
+    };
+    let zero = _mm512_setzero_si512();
+    let low = low_limb();
+    let (hi_a, hi_b) = (
+        load(limit_hi.as_ptr().cast()),
+        load(limit_hi[8..].as_ptr().cast()),
+    );
+    let (lo_a, lo_b) = (
+        load(limit_lo.as_ptr().cast()),
+        load(limit_lo[8..].as_ptr().cast()),
+    );
+    let from_two = AXIS_FROM_TWO.map(|x| load(x.as_ptr()));
+    let from_third = AXIS_FROM_THIRD.map(|x| load(x.as_ptr()));
+    let groups = forces.len().min(velocities.len()) / DRIFT_GROUP;
+    // Totals of: the power's positive products' low and high limbs, its negative ones',
+    // |F|²'s and |v|²'s.
+    let mut totals = [0u128; 8];
+    let mut over = 0u64;
+    let mut g = 0;
+    while g < groups {
+        let end = (g + FOLD_GROUPS).min(groups);
+        let mut acc = [zero; 8];
+        let mut magnitudes = zero;
+        for group in g..end {
+            let o = group * DRIFT_GROUP;
+            let (f_at, v_at) = (
+                forces[o..].as_ptr().cast::<i64>(),
+                velocities[o..].as_ptr().cast::<i64>(),
+            );
+            let mut fa = [zero; 3];
+            for (r, a_r) in fa.iter_mut().enumerate() {
+                // SAFETY: `o + 8 ≤` both lengths, so each holds 24 i64 from `o` on
+                // (`Speed` is transparent over i64); vector `r < 3` is eight of them.
+                let (fv, vv) = unsafe { (load(f_at.add(8 * r)), load(v_at.add(8 * r))) };
+                let (a, b) = (_mm512_abs_epi64(fv), _mm512_abs_epi64(vv));
+                magnitudes = _mm512_or_si512(magnitudes, _mm512_or_si512(a, b));
+                let negative = _mm512_cmplt_epi64_mask(_mm512_xor_si512(fv, vv), zero);
+                acc[0] = _mm512_mask_madd52lo_epu64(acc[0], !negative, a, b);
+                acc[1] = _mm512_mask_madd52hi_epu64(acc[1], !negative, a, b);
+                acc[2] = _mm512_mask_madd52lo_epu64(acc[2], negative, a, b);
+                acc[3] = _mm512_mask_madd52hi_epu64(acc[3], negative, a, b);
+                acc[6] = _mm512_madd52lo_epu64(acc[6], b, b);
+                acc[7] = _mm512_madd52hi_epu64(acc[7], b, b);
+                *a_r = a;
+            }
+            // Each particle's |F|², its coordinates gathered into one lane.
+            let (mut lo, mut hi) = (zero, zero);
+            for axis in 0..3 {
+                let two = _mm512_permutex2var_epi64(fa[0], from_two[axis], fa[1]);
+                let x = _mm512_mask_permutexvar_epi64(
+                    two,
+                    AXIS_THIRD_LANES[axis],
+                    from_third[axis],
+                    fa[2],
+                );
+                lo = _mm512_madd52lo_epu64(lo, x, x);
+                hi = _mm512_madd52hi_epu64(hi, x, x);
+            }
+            acc[4] = _mm512_add_epi64(acc[4], lo);
+            acc[5] = _mm512_add_epi64(acc[5], hi);
+            let class = |k: usize| classes.class_of(first + o + k) as i64;
+            let c = _mm512_set_epi64(
+                class(7),
+                class(6),
+                class(5),
+                class(4),
+                class(3),
+                class(2),
+                class(1),
+                class(0),
+            );
+            let (l_hi, l_lo) = (
+                _mm512_permutex2var_epi64(hi_a, c, hi_b),
+                _mm512_permutex2var_epi64(lo_a, c, lo_b),
+            );
+            let f2_hi = _mm512_add_epi64(hi, _mm512_srli_epi64::<52>(lo));
+            let f2_lo = _mm512_and_si512(lo, low);
+            over += u64::from(less(l_hi, l_lo, f2_hi, f2_lo).count_ones());
+        }
+        if _mm512_cmpge_epu64_mask(magnitudes, _mm512_set1_epi64(1 << LIMB)) != 0 {
+            return None;
+        }
+        for (total, lanes) in totals.iter_mut().zip(acc) {
+            let mut lane = [0u64; 8];
+            // SAFETY: `lane` holds eight u64 (unaligned store).
+            unsafe { _mm512_storeu_si512(lane.as_mut_ptr().cast(), lanes) };
+            *total = total.wrapping_add(lane.iter().map(|&x| u128::from(x)).sum::<u128>());
+        }
+        g = end;
+    }
+    let limbs = |lo: u128, hi: u128| (hi << LIMB).wrapping_add(lo);
+    let power = limbs(totals[0], totals[1]).wrapping_sub(limbs(totals[2], totals[3]));
+    Some((
+        power as i128,
+        limbs(totals[4], totals[5]),
+        limbs(totals[6], totals[7]),
+        over,
+    ))
 }

@@ -1,6 +1,6 @@
 //! The force kernel's contact test, overlap series and force for eight list entries at once,
-//! and a dynamic step's kick, the drift and FIRE's mixing kick of eight particles at once, on
-//! AVX-512 IFMA lanes where the CPU has them, with the same bits as the scalar paths.
+//! and a dynamic step's kick, the drift and FIRE's sums and mixing kick of eight particles at
+//! once, on AVX-512 IFMA lanes where the CPU has them, with the same bits as the scalar paths.
 //!
 //! The force kernel ([`crate::step`]) takes a particle block's list entries in
 //! three passes: their separations (scalar: a load of each partner), then here, eight at a
@@ -260,6 +260,27 @@ pub(crate) fn mixed_velocities(
     limit: u64,
 ) -> Option<[[i64; 3]; DRIFT_GROUP]> {
     ifma::mixed_velocities(f, v, class, kick, keep, steer, limit)
+}
+
+/// A particle's `|F|²` and `|v|²` are below `2^FIRE_SUMS_BODY_BITS` wherever
+/// [`fire_sums`] takes its group (every coordinate below 2^52: three squares below 2^104).
+pub(crate) const FIRE_SUMS_BODY_BITS: u32 = 106;
+
+/// FIRE's sums of step 1 ([`crate::fire`]'s two scalar passes) over the whole groups of
+/// [`DRIFT_GROUP`] particles of `forces` and `velocities`, the first of them particle
+/// `first` of `classes`: `Σ F·v`, `Σ |F|²` and `Σ |v|²` modulo 2^128 (the scalar passes'
+/// wrapping sums) and how many particles' `|F|²` exceeds their class's `limit2`; `None`
+/// where a coordinate is 2^52 or more in magnitude. Only called where [`available`] holds.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn fire_sums<C: crate::classes::ClassMap>(
+    limit2: &[u128; MAX_CLASSES],
+    classes: &C,
+    first: usize,
+    forces: &[[i64; 3]],
+    velocities: &[[crate::units::Speed; 3]],
+) -> Option<(i128, u128, u128, u64)> {
+    ifma::fire_sums(limit2, classes, first, forces, velocities)
 }
 
 /// Classifies the first `n` entries of `block` (see [`Block`]) on the lanes when `lanes`
