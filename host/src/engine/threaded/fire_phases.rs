@@ -82,8 +82,8 @@ impl<'f> FireIteration<'f> {
         t: usize,
     ) -> Result<(), (usize, StepError)> {
         each_block(crew, &crew.work.sums, t, |b, k, velocities| {
-            gather(model, &crew.work, b, k)?;
-            k.fire_sums = particle_sums(self.fm, classes, k.first, &k.new_v, velocities)?;
+            gather(model, &crew.work, b, k, velocities)?;
+            k.fire_sums = particle_sums(self.fm, classes, k.first, &k.new_v, &k.v[..])?;
             Ok(())
         })
     }
@@ -138,16 +138,9 @@ impl<'f> FireIteration<'f> {
         mv: &FireMove,
         t: usize,
     ) -> Result<(), (usize, StepError)> {
-        each_block(crew, &crew.work.kick, t, |_, k, velocities| {
-            kick_particles(
-                model,
-                self.fm,
-                mv,
-                classes,
-                k.first,
-                &mut k.new_v,
-                velocities,
-            )
+        // The block's velocities as the sums phase copied them (only the drift changes them).
+        each_block(crew, &crew.work.kick, t, |_, k, _| {
+            kick_particles(model, self.fm, mv, classes, k.first, &mut k.new_v, &k.v[..])
         })
     }
 

@@ -108,6 +108,23 @@ impl<T: RawBits> Vectors<T> for SharedChunk<'_, T> {
     }
 }
 
+impl<T: RawBits> SharedChunk<'_, T> {
+    /// Copies the chunk into `out` (resized to it): the lanes take plain slices.
+    pub fn copy_into(&self, out: &mut Vec<[T; 3]>) {
+        out.clear();
+        out.extend(self.items.iter().map(read));
+    }
+
+    /// Stores `v` into the chunk's particles from its first on.
+    pub fn store(&mut self, v: &[[T; 3]]) {
+        for (a, x) in self.items.iter().zip(v) {
+            for (c, x) in a.iter().zip(x) {
+                c.store(x.raw(), Ordering::Relaxed);
+            }
+        }
+    }
+}
+
 impl<T: RawBits> VectorsMut<T> for SharedChunk<'_, T> {
     #[inline(always)]
     fn set(&mut self, i: usize, v: [T; 3]) {
@@ -151,6 +168,12 @@ mod tests {
         assert_eq!(c.at(1), v[3]);
         c.set(1, w);
         assert_eq!(s.at(3), w);
+        let mut plain = Vec::new();
+        c.copy_into(&mut plain);
+        assert_eq!(plain, [v[2], w]);
+        c.store(&[w, v[2]]);
+        assert_eq!((s.at(2), s.at(3)), (w, v[2]));
+        c.store(&[v[2], w]);
         let mut all = vec![[Length::ZERO; 3]; 4];
         s.copy_to(1, &mut all);
         assert_eq!(all[..2], v[1..3]);
