@@ -17,7 +17,8 @@ pub enum Method {
 
 /// The largest particle number at which the FIRE end is measured to take fewer steps than the
 /// damped end (the main job's 3000 spheres); at 25,000, the paper's study, it takes two to
-/// three times as many, to packings balanced about a hundred times better (REPRODUCTION.md).
+/// three and a half times as many, to packings balanced about a hundred times better
+/// (REPRODUCTION.md).
 pub const FIRE_MEASURED_PARTICLES: usize = 3000;
 
 /// The note for FIRE-ended jobs of up to `particles` particles, when that is beyond
@@ -25,7 +26,7 @@ pub const FIRE_MEASURED_PARTICLES: usize = 3000;
 pub fn fire_size_note(particles: usize) -> Option<String> {
     (particles > FIRE_MEASURED_PARTICLES).then(|| {
         format!(
-            "note: above {FIRE_MEASURED_PARTICLES} particles the FIRE end can take more steps than --relax damped: at 25000 (the paper's study) it took two to three times as many, for packings balanced about a hundred times better whose statistics differ from the damped end's (REPRODUCTION.md); --particles is {particles}"
+            "note: above {FIRE_MEASURED_PARTICLES} particles the FIRE end can take more steps than --relax damped: at 25000 (the paper's study) it took two to three and a half times as many, for packings balanced about a hundred times better whose statistics differ from the damped end's (REPRODUCTION.md); --particles is {particles}"
         )
     })
 }
