@@ -60,11 +60,7 @@ impl<T: RawBits> SharedVectors<T> {
 
     /// Stores `v` into the particles from `start` on.
     pub fn load(&self, start: usize, v: &[[T; 3]]) {
-        for (a, x) in self.items[start..].iter().zip(v) {
-            for (c, x) in a.iter().zip(x) {
-                c.store(x.raw(), Ordering::Relaxed);
-            }
-        }
+        self.chunk(start..self.items.len()).store(v);
     }
 
     /// Copies the particles from `start` on into `out`.
