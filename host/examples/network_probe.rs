@@ -1,5 +1,5 @@
 //! Where the contact-number changes between stop checks come from, on a saved packing:
-//! `cargo run --release -p polypack-host --example network_probe -- results/paper/alpha-1-seed-1 5`
+//! `cargo run --release -p polypack-host --example network_probe -- results/paper-damped/alpha-1-seed-1 5`
 //! (packing directory, rounds of 1000 steps). Per round it prints the changes (sum of |Δc| / 2,
 //! the `--net-tol` measure) over all particles, over the rattler-free backbone, and over
 //! contacts with overlap above 1e-3, 1e-2 and 1e-1 of the mean overlap; the rattlers; and the

@@ -1,5 +1,5 @@
 //! How the top wall's contact force compares with the load on a saved packing, as it steps on:
-//! `cargo run --release -p polypack-host --example wall_probe -- results/paper/alpha-2-seed-1 20`
+//! `cargo run --release -p polypack-host --example wall_probe -- results/paper-damped/alpha-2-seed-1 20`
 //! (packing directory, rounds of 1000 steps, and optionally a background drag rate γ in 1/T,
 //! reduced units, to see whether it damps the wall's motion). Per round: the elastic contact
 //! force on the top wall over the applied load, the wall's speed, Φ, KE / (σ V), Z_mech and

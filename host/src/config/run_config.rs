@@ -256,7 +256,7 @@ mod tests {
             ("wall_tol", |c| c.stop.wall_tol = 0.0),
         ];
         // The default job (FIRE, α = 1, 25,000 spheres, seed 1) keeps the hash its records
-        // were written with, `results/paper-fire/sweep.toml`'s first, from before the skin
+        // were written with, `results/paper/sweep.toml`'s first, from before the skin
         // left the job.
         assert_eq!(RunConfig::default().identity().job, 0x9614_c4b3_e8a5_f11d);
         for method in [Method::Damped, Method::Fire] {
