@@ -21,6 +21,48 @@ use crate::vectors::Vectors;
 /// of the cache; in a smaller one the hints gain nothing measurable (`docs/performance.md`).
 const TOUCH_FROM: usize = 1 << 16;
 
+/// Particles from which each block first prefetches the positions (and, when damped, the
+/// velocities) of the partners of the particles up to [`AHEAD`] places on: from about here a
+/// system's state no longer fits the last-level cache, and a partner's first load, the
+/// kernel's largest stall, goes to memory. Below it the hints cost more than they save
+/// (`docs/performance.md`).
+const PREFETCH_FROM: usize = 1 << 18;
+
+/// How far ahead of a block's first particle the partners are prefetched: with about 13
+/// particles to a block, each particle's partners 11 to 24 particles before their use, far
+/// enough for a load from memory to arrive, near enough that the line is still in the cache
+/// (per particle, 3, 6 and 12 ahead gave the same rate). Once per block, so that the inner
+/// loop is the same code as without it.
+const AHEAD: usize = 24;
+
+/// Prefetches the positions (and velocities) of particle `i`'s partners, if the state is in
+/// plain slices (a hint: nothing changes).
+#[inline(always)]
+fn prefetch_partners<P, V, const DAMPED: bool>(
+    neighbors: &NeighborList<'_>,
+    pos: &P,
+    vel: &V,
+    i: usize,
+) where
+    P: Vectors<Length> + ?Sized,
+    V: Vectors<Speed> + ?Sized,
+{
+    let (Some(x), v) = (pos.as_slice(), vel.as_slice()) else {
+        return;
+    };
+    for &e in neighbors.neighbors(i) {
+        let j = image::partner(e);
+        if let Some(xj) = x.get(j) {
+            crate::lanes::prefetch(xj.as_ptr());
+        }
+        if DAMPED {
+            if let Some(vj) = v.and_then(|v| v.get(j)) {
+                crate::lanes::prefetch(vj.as_ptr());
+            }
+        }
+    }
+}
+
 /// [`super::forces_range`] by blocks.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn forces_blocked<C, P, V, S, const DAMPED: bool>(
@@ -43,10 +85,20 @@ where
     let mut block = Block::default();
     let single = model.n_classes == 1;
     let touch = pos.count() >= TOUCH_FROM;
+    let far = pos.count() >= PREFETCH_FROM;
+    // Particles below this have had their partners prefetched.
+    let mut hinted = range.start;
     let mut i = range.start;
     while i < range.end {
         // Whole particles' entries, as many as the block holds.
         let first = i;
+        if far {
+            let to = (first + AHEAD).min(range.end);
+            while hinted < to {
+                prefetch_partners::<P, V, DAMPED>(neighbors, pos, vel, hinted);
+                hinted += 1;
+            }
+        }
         let mut n = 0;
         while i < range.end {
             let entries = neighbors.neighbors(i);
