@@ -35,8 +35,8 @@ const PREFETCH_FROM: usize = 1 << 18;
 /// loop is the same code as without it.
 const AHEAD: usize = 24;
 
-/// Prefetches the positions (and velocities) of particle `i`'s partners, if the state is in
-/// plain slices (a hint: nothing changes).
+/// Prefetches the positions (and, when damped, the velocities) of particle `i`'s partners (a
+/// hint: nothing changes).
 #[inline(always)]
 fn prefetch_partners<P, V, const DAMPED: bool>(
     neighbors: &NeighborList<'_>,
@@ -47,18 +47,11 @@ fn prefetch_partners<P, V, const DAMPED: bool>(
     P: Vectors<Length> + ?Sized,
     V: Vectors<Speed> + ?Sized,
 {
-    let (Some(x), v) = (pos.as_slice(), vel.as_slice()) else {
-        return;
-    };
     for &e in neighbors.neighbors(i) {
         let j = image::partner(e);
-        if let Some(xj) = x.get(j) {
-            crate::lanes::prefetch(xj.as_ptr());
-        }
+        pos.touch(j);
         if DAMPED {
-            if let Some(vj) = v.and_then(|v| v.get(j)) {
-                crate::lanes::prefetch(vj.as_ptr());
-            }
+            vel.touch(j);
         }
     }
 }
