@@ -25,7 +25,7 @@ const TOUCH_FROM: usize = 1 << 16;
 /// velocities) of the partners of the particles up to [`AHEAD`] places on: from about here a
 /// system's state no longer fits the last-level cache, and a partner's first load, the
 /// kernel's largest stall, goes to memory. Below it the hints cost more than they save
-/// (`docs/performance.md`).
+/// (at 125,000 particles 0.87× the rate; `docs/performance.md`).
 const PREFETCH_FROM: usize = 1 << 18;
 
 /// How far ahead of a block's first particle the partners are prefetched: with about 13
