@@ -69,9 +69,7 @@ impl ForceSums for SliceSums<'_> {
     }
     #[inline(always)]
     fn touch(&self, i: usize) {
-        if let Some(f) = self.forces.get(i) {
-            crate::lanes::prefetch(f.as_ptr());
-        }
+        crate::vectors::Vectors::touch(&*self.forces, i);
         if let Some(b) = self.damp.get(i) {
             crate::lanes::prefetch(b);
         }
