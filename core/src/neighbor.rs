@@ -131,6 +131,15 @@ impl<'a> NeighborList<'a> {
         &self.bufs.list[s..e]
     }
 
+    /// The entries of particles `first..end`, one after another: the concatenation of
+    /// their [`NeighborList::neighbors`].
+    #[inline(always)]
+    pub(crate) fn span(&self, first: usize, end: usize) -> &[u32] {
+        let s = self.bufs.list_start[first] as usize;
+        let e = self.bufs.list_start[end] as usize;
+        &self.bufs.list[s..e]
+    }
+
     /// Rebuilds the list if it is invalid, after wrapping the positions into the box (see
     /// [`wrap_positions`]). Returns whether it rebuilt.
     pub fn ensure<C: ClassMap, P: VectorsMut<Length> + ?Sized>(

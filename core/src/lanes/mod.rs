@@ -126,6 +126,8 @@ pub(crate) struct Block {
     pub(crate) v: [[i64; BLOCK]; 3],
     /// The partner's index.
     pub(crate) j: [u32; BLOCK],
+    /// The particle whose list holds the entry (and slots past the block's last entry).
+    pub(crate) owner: [u32; BLOCK + 16],
     /// Class pair index `ci · MAX_CLASSES + cj`.
     pub(crate) pair: [u32; BLOCK],
     /// `q` (Q.64) of the entries marked in `contact`.
@@ -149,6 +151,7 @@ impl Default for Block {
             d: [[0; BLOCK]; 3],
             v: [[0; BLOCK]; 3],
             j: [0; BLOCK],
+            owner: [0; BLOCK + 16],
             pair: [0; BLOCK],
             q: [0; BLOCK],
             f: [[0; BLOCK]; 3],

@@ -1,10 +1,17 @@
 //! The force kernel by blocks of list entries: the separations of a block of particles'
 //! entries first, then their contact tests, overlap series and forces on [`crate::lanes`],
-//! then the forces' sums in list order. The same bits, and the same first
-//! error, as the entry-by-entry kernel ([`super::forces_range`]): an entry the lanes do not
-//! take goes through that kernel's own code.
+//! then the forces' sums in list order. The same bits as the entry-by-entry kernel
+//! ([`super::forces_range`]), and the same first error but for a sum's overflow (whose
+//! partial sums differ, as they do between thread counts): an entry the lanes do not take
+//! goes through that kernel's own code.
+//!
+//! Each pass runs over the block's entries as one loop, not one loop per particle, whose
+//! ends (after a varying, short count of entries) the CPU mispredicts: each slot records the
+//! particle whose entry it holds, and the forces go straight into both particles' sums
+//! (integer sums: the order does not change them).
 
 use super::forces::{Particle, WallSums};
+use super::overflow;
 use crate::classes::ClassMap;
 use crate::error::Error;
 use crate::image::{self, listed_separation};
@@ -34,6 +41,9 @@ const PREFETCH_FROM: usize = 1 << 18;
 /// (per particle, 3, 6 and 12 ahead gave the same rate). Once per block, so that the inner
 /// loop is the same code as without it.
 const AHEAD: usize = 24;
+
+/// Slots of [`Block::owner`] written per particle: lists up to this long need no loop.
+const OWNER_FILL: usize = 16;
 
 /// Prefetches the positions (and, when damped, the velocities) of particle `i`'s partners (a
 /// hint: nothing changes).
@@ -92,40 +102,7 @@ where
                 hinted += 1;
             }
         }
-        let mut n = 0;
-        while i < range.end {
-            let entries = neighbors.neighbors(i);
-            if n + entries.len() > BLOCK {
-                break;
-            }
-            let xi = pos.at(i);
-            let vi = if DAMPED { vel.at(i) } else { [Speed::ZERO; 3] };
-            let ci = classes.class_of(i);
-            for &e in entries {
-                let j = image::partner(e);
-                let d = listed_separation(&xi, &pos.at(j), model.image_shift[image::code(e)]);
-                for axis in 0..3 {
-                    block.d[axis][n] = d[axis];
-                }
-                if DAMPED {
-                    // Loaded with the positions: the loads of a block's partners overlap.
-                    // |v| is below the speed limit, 2^61: the difference fits.
-                    let vj = vel.at(j);
-                    for axis in 0..3 {
-                        block.v[axis][n] = vj[axis].to_bits() - vi[axis].to_bits();
-                    }
-                }
-                block.j[n] = j as u32;
-                if touch {
-                    sums.touch(j);
-                }
-                if !single {
-                    block.pair[n] = (ci * MAX_CLASSES + classes.class_of(j)) as u32;
-                }
-                n += 1;
-            }
-            i += 1;
-        }
+        let n = fill_block(neighbors, &mut block, &mut i, range.end);
         if i == first {
             // A list longer than a block: entry by entry.
             let mut p = Particle::<DAMPED>::new(classes, pos, vel, i);
@@ -136,43 +113,203 @@ where
             i += 1;
             continue;
         }
+        let entries = neighbors.span(first, i);
+        separations::<C, P, V, S, DAMPED>(
+            model, classes, pos, vel, entries, touch, &mut block, sums,
+        );
         classify::<DAMPED>(&model.lane_laws, &mut block, n, single, model.lanes);
-        // The forces: each owner's entries that push or are the one-entry path's, in list
-        // order (the bits of its slots).
-        let marked = block.push | block.scalar;
-        let mut start = 0;
-        for owner in first..i {
-            let entries = neighbors.neighbors(owner);
-            let mut p = Particle::<DAMPED>::new(classes, pos, vel, owner);
-            let len = entries.len();
-            let mut bits = if len == 0 {
-                0
-            } else {
-                (marked >> start) & (u64::MAX >> (BLOCK - len))
-            };
-            while bits != 0 {
-                let t = bits.trailing_zeros() as usize;
-                bits &= bits - 1;
-                let k = start + t;
-                if block.push >> k & 1 != 0 {
-                    let j = block.j[k] as usize;
-                    if DAMPED {
-                        let cj = if single {
-                            0
-                        } else {
-                            block.pair[k] as usize % MAX_CLASSES
-                        };
-                        p.add_damp(model, j, cj, sums)?;
-                    }
-                    let f = [block.f[0][k], block.f[1][k], block.f[2][k]];
-                    p.add_force(j, f, sums)?;
-                } else {
-                    p.add_entry(model, classes, pos, vel, entries[t], sums)?;
-                }
+        if block.scalar == 0 {
+            // Only a sum's overflow can fail here, so the walls' errors after the block's
+            // entries are still the first in the kernel's order.
+            add_forces::<S, DAMPED>(model, &block, sums)?;
+            for owner in first..i {
+                let p = Particle::<DAMPED>::new(classes, pos, vel, owner);
+                p.finish_walls(model, wall, &mut walls, sums)?;
             }
-            p.finish(model, wall, &mut walls, sums)?;
-            start += len;
+        } else {
+            add_forces_by_particle::<C, P, V, S, DAMPED>(
+                model,
+                classes,
+                pos,
+                vel,
+                wall,
+                neighbors,
+                &block,
+                first..i,
+                &mut walls,
+                sums,
+            )?;
         }
     }
     Ok((walls.force, walls.damp))
+}
+
+/// Takes particles from `*i` on (below `end`) into `block` while their entries fit, and
+/// writes each slot's particle; returns the entries taken. `*i` is left at the first particle
+/// not taken (unmoved when its list alone is longer than a block).
+#[inline(always)]
+fn fill_block(neighbors: &NeighborList<'_>, block: &mut Block, i: &mut usize, end: usize) -> usize {
+    let mut n = 0;
+    while *i < end {
+        let len = neighbors.neighbors(*i).len();
+        if n + len > BLOCK {
+            break;
+        }
+        // Sixteen slots at once, whatever the list's length (the next particle's overwrite
+        // the rest): no loop per particle.
+        if len <= OWNER_FILL {
+            block.owner[n..n + OWNER_FILL].copy_from_slice(&[*i as u32; OWNER_FILL]);
+        } else {
+            block.owner[n..n + len].fill(*i as u32);
+        }
+        n += len;
+        *i += 1;
+    }
+    n
+}
+
+/// The first pass: the separations of the block's `entries` (and, when damped, the
+/// velocity differences), their partners and, with several classes, their class pairs; with
+/// `touch`, a prefetch of each partner's sums.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn separations<C, P, V, S, const DAMPED: bool>(
+    model: &Model,
+    classes: &C,
+    pos: &P,
+    vel: &V,
+    entries: &[u32],
+    touch: bool,
+    block: &mut Block,
+    sums: &S,
+) where
+    C: ClassMap,
+    P: Vectors<Length> + ?Sized,
+    V: Vectors<Speed> + ?Sized,
+    S: ForceSums + ?Sized,
+{
+    let single = model.n_classes == 1;
+    for (k, &e) in entries.iter().enumerate().take(BLOCK) {
+        let owner = block.owner[k] as usize;
+        let j = image::partner(e);
+        let d = listed_separation(
+            &pos.at(owner),
+            &pos.at(j),
+            model.image_shift[image::code(e)],
+        );
+        for axis in 0..3 {
+            block.d[axis][k] = d[axis];
+        }
+        if DAMPED {
+            // Loaded with the positions: the loads of a block's partners overlap.
+            // |v| is below the speed limit, 2^61: the difference fits.
+            let (vi, vj) = (vel.at(owner), vel.at(j));
+            for axis in 0..3 {
+                block.v[axis][k] = vj[axis].to_bits() - vi[axis].to_bits();
+            }
+        }
+        block.j[k] = j as u32;
+        if touch {
+            sums.touch(j);
+        }
+        if !single {
+            block.pair[k] = (classes.class_of(owner) * MAX_CLASSES + classes.class_of(j)) as u32;
+        }
+    }
+}
+
+/// The last pass of a block the lanes took whole (no entry for the one-entry path): each
+/// pushing contact's force (and, when damped, dashpot term) into both particles' sums.
+#[inline(always)]
+fn add_forces<S, const DAMPED: bool>(
+    model: &Model,
+    block: &Block,
+    sums: &mut S,
+) -> Result<(), Error>
+where
+    S: ForceSums + ?Sized,
+{
+    let single = model.n_classes == 1;
+    let mut bits = block.push;
+    while bits != 0 {
+        let k = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        let (i, j) = (block.owner[k] as usize, block.j[k] as usize);
+        if DAMPED {
+            let pair = if single { 0 } else { block.pair[k] as usize };
+            let b = model.damp_pair[pair / MAX_CLASSES][pair % MAX_CLASSES];
+            sums.add_damp(i, b)?;
+            sums.add_damp(j, b)?;
+        }
+        let f = [block.f[0][k], block.f[1][k], block.f[2][k]];
+        // −f, as the entry-by-entry kernel's `0 − f` into the particle's own sum.
+        let mut minus = [0; 3];
+        for axis in 0..3 {
+            minus[axis] = 0i64.checked_sub(f[axis]).ok_or(overflow("force sum", i))?;
+        }
+        sums.add_force(i, minus)?;
+        sums.add_force(j, f)?;
+    }
+    Ok(())
+}
+
+/// The last pass of a block with an entry for the one-entry path, particle by particle as
+/// the entry-by-entry kernel goes, so that an error is that kernel's first: each particle's
+/// entries that push or are the one-entry path's, in list order, then its walls.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn add_forces_by_particle<C, P, V, S, const DAMPED: bool>(
+    model: &Model,
+    classes: &C,
+    pos: &P,
+    vel: &V,
+    wall: &TopWall,
+    neighbors: &NeighborList<'_>,
+    block: &Block,
+    particles: core::ops::Range<usize>,
+    walls: &mut WallSums,
+    sums: &mut S,
+) -> Result<(), Error>
+where
+    C: ClassMap,
+    P: Vectors<Length> + ?Sized,
+    V: Vectors<Speed> + ?Sized,
+    S: ForceSums + ?Sized,
+{
+    let single = model.n_classes == 1;
+    let marked = block.push | block.scalar;
+    let mut start = 0;
+    for owner in particles {
+        let entries = neighbors.neighbors(owner);
+        let mut p = Particle::<DAMPED>::new(classes, pos, vel, owner);
+        let len = entries.len();
+        let mut bits = if len == 0 {
+            0
+        } else {
+            (marked >> start) & (u64::MAX >> (BLOCK - len))
+        };
+        while bits != 0 {
+            let t = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
+            let k = start + t;
+            if block.push >> k & 1 != 0 {
+                let j = block.j[k] as usize;
+                if DAMPED {
+                    let cj = if single {
+                        0
+                    } else {
+                        block.pair[k] as usize % MAX_CLASSES
+                    };
+                    p.add_damp(model, j, cj, sums)?;
+                }
+                let f = [block.f[0][k], block.f[1][k], block.f[2][k]];
+                p.add_force(j, f, sums)?;
+            } else {
+                p.add_entry(model, classes, pos, vel, entries[t], sums)?;
+            }
+        }
+        p.finish(model, wall, walls, sums)?;
+        start += len;
+    }
+    Ok(())
 }

@@ -341,6 +341,25 @@ impl<const DAMPED: bool> Particle<DAMPED> {
         }
         Ok(())
     }
+
+    /// [`Particle::finish`] for a particle whose contacts' sums are already in `sums`: adds
+    /// only the walls' terms, if any.
+    #[inline(always)]
+    pub(crate) fn finish_walls<S: ForceSums + ?Sized>(
+        self,
+        model: &Model,
+        wall: &crate::state::TopWall,
+        walls: &mut WallSums,
+        sums: &mut S,
+    ) -> Result<(), Error> {
+        let ri = model.radius[self.ci];
+        let z = self.xi[2].to_bits();
+        if ri - z > 0 || z + ri - wall.z.to_bits() > 0 {
+            self.finish(model, wall, walls, sums)
+        } else {
+            Ok(())
+        }
+    }
 }
 
 /// A wall's push on particle `i` (radius `ri`) at overlap `delta > 0` (raw Length), its
