@@ -170,9 +170,10 @@ fn fill_block(neighbors: &NeighborList<'_>, block: &mut Block, i: &mut usize, en
 
 /// The first pass: the separations of the block's `entries` (and, when damped, the
 /// velocity differences), their partners and, with several classes, their class pairs; with
-/// `touch`, a prefetch of each partner's sums.
+/// `touch`, a prefetch of each partner's sums. Not inlined: in a function of its own the
+/// loop keeps its pointers in registers rather than on the stack (FIRE iterations 1.09×).
 #[allow(clippy::too_many_arguments)]
-#[inline(always)]
+#[inline(never)]
 fn separations<C, P, V, S, const DAMPED: bool>(
     model: &Model,
     classes: &C,
@@ -219,8 +220,9 @@ fn separations<C, P, V, S, const DAMPED: bool>(
 }
 
 /// The last pass of a block the lanes took whole (no entry for the one-entry path): each
-/// pushing contact's force (and, when damped, dashpot term) into both particles' sums.
-#[inline(always)]
+/// pushing contact's force (and, when damped, dashpot term) into both particles' sums. Not
+/// inlined, as [`separations`].
+#[inline(never)]
 fn add_forces<S, const DAMPED: bool>(
     model: &Model,
     block: &Block,
