@@ -315,3 +315,136 @@ where
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::one_class_model;
+    use crate::classes::Uniform;
+    use crate::error::Error;
+    use crate::model::{ForceKernel, Model};
+    use crate::neighbor::{NeighborBuffers, NeighborList};
+    use crate::state::{State, TopWall};
+    use crate::step::{step, Workspace};
+    use crate::test_rng::xorshift;
+    use crate::units::{Length, Ratio, Speed};
+    use std::vec;
+    use std::vec::Vec;
+
+    type Moved = (Vec<[Length; 3]>, Vec<[Speed; 3]>);
+
+    /// Spheres of diameter 1 at random in a 20 × 20 × 6 slab, none closer than `closest` to
+    /// another: overlaps of up to `1 − closest`, most of them past the overlap series, so that
+    /// blocks go both ways; small random velocities.
+    fn scene(seed: u64, n: usize, closest: Length) -> Moved {
+        let mut rng = xorshift(seed);
+        let side = Length::from_num(20).to_bits();
+        let mut below = move |top: i64| (rng() % top as u64) as i64;
+        let mut x: Vec<[i64; 3]> = Vec::new();
+        let c2 = (closest.to_bits() as i128).pow(2);
+        while x.len() < n {
+            let z0 = Length::from_num(0.5).to_bits();
+            let p = [
+                below(side),
+                below(side),
+                z0 + below(Length::from_num(6).to_bits()),
+            ];
+            let near = x.iter().any(|q| {
+                let d = [0, 1, 2].map(|a| {
+                    let d = (p[a] - q[a]).abs();
+                    (if a < 2 { d.min(side - d) } else { d }) as i128
+                });
+                d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < c2
+            });
+            if !near {
+                x.push(p);
+            }
+        }
+        let tenth = Speed::from_num(0.1).to_bits();
+        let v = (0..n)
+            .map(|_| [0; 3].map(|_: i32| Speed::from_bits(below(2 * tenth) - tenth)))
+            .collect();
+        (x.iter().map(|p| p.map(Length::from_bits)).collect(), v)
+    }
+
+    /// One step of `scene` with `kernel`: the moved state, or the step's error.
+    fn one_step(model: &Model, kernel: ForceKernel, scene: &Moved) -> Result<Moved, Error> {
+        let mut model = model.clone();
+        model.set_force_kernel(kernel);
+        let (mut x, mut v) = scene.clone();
+        let n = x.len();
+        let mut wall = TopWall {
+            z: Length::from_num(7),
+            vz: Speed::ZERO,
+        };
+        let (mut forces, mut damp) = (vec![[0i64; 3]; n], vec![0i64; n]);
+        let mut cell_start = vec![0u32; model.grid_cells_needed(Length::from_num(8))];
+        let (mut cell_items, mut cell_of) = (vec![0u32; n], vec![0u32; n]);
+        let (mut list_start, mut list) = (vec![0u32; n + 1], vec![0u32; 64 * n]);
+        let mut reference = vec![[Length::ZERO; 3]; n];
+        let neighbors = NeighborList::new(NeighborBuffers {
+            cell_start: &mut cell_start,
+            cell_items: &mut cell_items,
+            cell_of: &mut cell_of,
+            list_start: &mut list_start,
+            list: &mut list,
+            reference: &mut reference,
+            ids: &[],
+        });
+        let mut ws = Workspace {
+            forces: &mut forces,
+            damp: &mut damp,
+            neighbors,
+        };
+        let mut state = State {
+            positions: &mut x,
+            velocities: &mut v,
+            wall: &mut wall,
+        };
+        step(&model, &Uniform, &mut state, &mut ws)?;
+        Ok((x, v))
+    }
+
+    /// By blocks, on the lanes or not, a step is entry by entry's to the bit, and where it
+    /// fails, fails with the same error: over scenes whose blocks the lanes take whole and
+    /// scenes whose blocks have entries for the one-entry path, with errors put in at random
+    /// places (a pair closer than half its contact distance, a sphere below the floor).
+    #[test]
+    fn by_blocks_a_step_is_entry_by_entry_s() {
+        let (mut whole, mut mixed, mut failed) = (0, 0, 0);
+        for damping in [Ratio::ZERO, Ratio::from_num(0.5)] {
+            let model = one_class_model(damping);
+            for seed in 1..=8u64 {
+                let apart = seed & 1 == 0;
+                let closest = Length::from_num(if apart { 0.999 } else { 0.7 });
+                let mut s = scene(seed, 1200, closest);
+                let mut rng = xorshift(seed * 7919);
+                // None in seeds 1–4, one in 5 and 6, three in 7 and 8.
+                for _ in 0..[0, 0, 0, 0, 1, 1, 3, 3][seed as usize - 1] {
+                    let k = (rng() % s.0.len() as u64) as usize;
+                    if rng() & 1 == 0 {
+                        s.0[k][2] = Length::from_num(-0.01);
+                    } else {
+                        let m = (k + 1 + (rng() % 50) as usize) % s.0.len();
+                        let mut p = s.0[m];
+                        p[0] = (p[0] + Length::from_num(0.3)) % Length::from_num(20);
+                        s.0[k] = p;
+                    }
+                }
+                let want = one_step(&model, ForceKernel::Entries, &s);
+                for kernel in [ForceKernel::Blocks, ForceKernel::Lanes] {
+                    assert_eq!(
+                        one_step(&model, kernel, &s),
+                        want,
+                        "{kernel:?}, seed {seed}"
+                    );
+                }
+                match (&want, apart) {
+                    (Err(_), _) => failed += 1,
+                    (Ok(_), false) => mixed += 1,
+                    (Ok(_), true) => whole += 1,
+                }
+            }
+        }
+        assert_eq!((whole, mixed, failed), (4, 4, 8));
+    }
+}
