@@ -126,9 +126,7 @@ impl<'a> NeighborList<'a> {
     /// periodic image the pair uses.
     #[inline(always)]
     pub fn neighbors(&self, i: usize) -> &[u32] {
-        let s = self.bufs.list_start[i] as usize;
-        let e = self.bufs.list_start[i + 1] as usize;
-        &self.bufs.list[s..e]
+        self.span(i, i + 1)
     }
 
     /// The entries of particles `first..end`, one after another: the concatenation of

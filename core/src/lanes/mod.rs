@@ -25,6 +25,10 @@ mod ifma;
 /// List entries of a block (a multiple of the lane count, and the bits of a `u64`).
 pub(crate) const BLOCK: usize = 64;
 
+/// Slots of [`Block::owner`] the blocked kernel writes per particle at once: lists up to
+/// this long need no loop.
+pub(crate) const OWNER_FILL: usize = 16;
+
 /// Entries per lane group.
 pub(crate) const LANES: usize = 8;
 
@@ -126,8 +130,9 @@ pub(crate) struct Block {
     pub(crate) v: [[i64; BLOCK]; 3],
     /// The partner's index.
     pub(crate) j: [u32; BLOCK],
-    /// The particle whose list holds the entry (and slots past the block's last entry).
-    pub(crate) owner: [u32; BLOCK + 16],
+    /// The particle whose list holds the entry (and slots past the block's last entry:
+    /// [`OWNER_FILL`] are written per particle).
+    pub(crate) owner: [u32; BLOCK + OWNER_FILL],
     /// Class pair index `ci · MAX_CLASSES + cj`.
     pub(crate) pair: [u32; BLOCK],
     /// `q` (Q.64) of the entries marked in `contact`.
@@ -151,7 +156,7 @@ impl Default for Block {
             d: [[0; BLOCK]; 3],
             v: [[0; BLOCK]; 3],
             j: [0; BLOCK],
-            owner: [0; BLOCK + 16],
+            owner: [0; BLOCK + OWNER_FILL],
             pair: [0; BLOCK],
             q: [0; BLOCK],
             f: [[0; BLOCK]; 3],

@@ -15,7 +15,7 @@ use super::overflow;
 use crate::classes::ClassMap;
 use crate::error::Error;
 use crate::image::{self, listed_separation};
-use crate::lanes::{classify, Block, BLOCK};
+use crate::lanes::{classify, Block, BLOCK, OWNER_FILL};
 use crate::model::{Model, MAX_CLASSES};
 use crate::neighbor::NeighborList;
 use crate::state::TopWall;
@@ -41,9 +41,6 @@ const PREFETCH_FROM: usize = 1 << 18;
 /// (per particle, 3, 6 and 12 ahead gave the same rate). Once per block, so that the inner
 /// loop is the same code as without it.
 const AHEAD: usize = 24;
-
-/// Slots of [`Block::owner`] written per particle: lists up to this long need no loop.
-const OWNER_FILL: usize = 16;
 
 /// Prefetches the positions (and, when damped, the velocities) of particle `i`'s partners (a
 /// hint: nothing changes).
