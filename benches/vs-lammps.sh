@@ -20,11 +20,14 @@ cargo build --release -q -p polypack-host --examples
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 export OMP_NUM_THREADS=1
+# The one-process runs share one pinned core: this VM's two cores often run at different
+# speeds for minutes, which would otherwise land in the ratio.
+pin=(taskset -c "$(($(nproc) - 1))")
 
 lammps_rate() { # input file, procs -> atom-steps/s
   local out
   if [ "$2" = 1 ]; then
-    out=$(lmp -in "$1" -log none -screen none >/dev/null; cat "$work/log")
+    out=$("${pin[@]}" lmp -in "$1" -log none -screen none >/dev/null; cat "$work/log")
   else
     out=$(mpirun --allow-run-as-root --oversubscribe -np "$2" lmp -in "$1" -log none -screen none >/dev/null; cat "$work/log")
   fi
@@ -68,8 +71,8 @@ IN
   l1=$(lammps_rate "$work/in.hooke" 1)
   lg=$(lammps_rate "$work/in.granular" 1)
   l2=$(lammps_rate "$work/in.hooke" 2)
-  rate() { target/release/examples/profile_step "$dir" 3 "$steps" "$1" | sed -E 's/.*steps: ([0-9.e+-]+) particle.*/\1/'; }
-  p1=$(rate 1)
+  rate() { ${2:+"${pin[@]}"} target/release/examples/profile_step "$dir" 3 "$steps" "$1" | sed -E 's/.*steps: ([0-9.e+-]+) particle.*/\1/'; }
+  p1=$(rate 1 pinned)
   p2=$(rate 2)
   ratio=$(awk -v a="$p1" -v b="$l1" 'BEGIN { printf "%.2f", a / b }')
   printf '| %s | %s | %s | %s | %s | %s | %s× |\n' "$alpha" "$l1" "$lg" "$l2" "$p1" "$p2" "$ratio"
