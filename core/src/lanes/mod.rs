@@ -26,8 +26,9 @@ mod ifma;
 pub(crate) const BLOCK: usize = 64;
 
 /// Slots of [`Block::owner`] the blocked kernel writes per particle at once: lists up to
-/// this long need no loop.
-pub(crate) const OWNER_FILL: usize = 16;
+/// this long need no loop. The build has no SLP vectoriser, so each slot is a store of its
+/// own: eight (most lists are shorter) ran up to 1.05× faster than sixteen, six slower.
+pub(crate) const OWNER_FILL: usize = 8;
 
 /// Entries per lane group.
 pub(crate) const LANES: usize = 8;

@@ -152,8 +152,8 @@ fn fill_block(neighbors: &NeighborList<'_>, block: &mut Block, i: &mut usize, en
         if n + len > BLOCK {
             break;
         }
-        // Sixteen slots at once, whatever the list's length (the next particle's overwrite
-        // the rest): no loop per particle.
+        // OWNER_FILL slots at once, whatever the list's length (the next particle's
+        // overwrite the rest): no loop per particle for most lists.
         if len <= OWNER_FILL {
             block.owner[n..n + OWNER_FILL].copy_from_slice(&[*i as u32; OWNER_FILL]);
         } else {
