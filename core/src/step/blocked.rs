@@ -19,7 +19,7 @@ use crate::lanes::{classify, Block, BLOCK, OWNER_FILL};
 use crate::model::{Model, MAX_CLASSES};
 use crate::neighbor::NeighborList;
 use crate::state::TopWall;
-use crate::sums::ForceSums;
+use crate::sums::{checked_sum, ForceSums};
 use crate::units::{Length, Speed};
 use crate::vectors::Vectors;
 
@@ -27,6 +27,12 @@ use crate::vectors::Vectors;
 /// forces' pass that adds to them: in a system this large a partner's sums are mostly out
 /// of the cache; in a smaller one the hints gain nothing measurable (`docs/performance.md`).
 const TOUCH_FROM: usize = 1 << 16;
+
+/// Particles below which the forces' pass sums each particle's own share of its contacts
+/// while its entries last and adds it once, rather than adding into its sums entry by entry,
+/// each addition waiting on the store before it: 1.10× (FIRE, α = 1) at 3000 particles and
+/// 1.05× at 12,000, but 0.90× at 27,000 (`docs/performance.md`).
+const OWN_SUMS_BELOW: usize = 1 << 14;
 
 /// Particles from which each block first prefetches the positions (and, when damped, the
 /// velocities) of the partners of the particles up to [`AHEAD`] places on: from about here a
@@ -86,6 +92,7 @@ where
     let single = model.n_classes == 1;
     let touch = pos.count() >= TOUCH_FROM;
     let far = pos.count() >= PREFETCH_FROM;
+    let own_sums = pos.count() < OWN_SUMS_BELOW;
     // Particles below this have had their partners prefetched.
     let mut hinted = range.start;
     let mut i = range.start;
@@ -118,7 +125,11 @@ where
         if block.scalar == 0 {
             // Only a sum's overflow can fail here, so the walls' errors after the block's
             // entries are still the first in the kernel's order.
-            add_forces::<S, DAMPED>(model, &block, sums)?;
+            if own_sums {
+                add_forces::<S, DAMPED, true>(model, &block, sums)?;
+            } else {
+                add_forces::<S, DAMPED, false>(model, &block, sums)?;
+            }
             for owner in first..i {
                 let p = Particle::<DAMPED>::new(classes, pos, vel, owner);
                 p.finish_walls(model, wall, &mut walls, sums)?;
@@ -217,10 +228,12 @@ fn separations<C, P, V, S, const DAMPED: bool>(
 }
 
 /// The last pass of a block the lanes took whole (no entry for the one-entry path): each
-/// pushing contact's force (and, when damped, dashpot term) into both particles' sums. Not
-/// inlined, as [`separations`].
+/// pushing contact's force (and, when damped, dashpot term) into both particles' sums; with
+/// `OWN`, the owner's share summed over its entries (consecutive in the block) and added
+/// once. The same sums either way (integers: the order does not change them). Not inlined,
+/// as [`separations`].
 #[inline(never)]
-fn add_forces<S, const DAMPED: bool>(
+fn add_forces<S, const DAMPED: bool, const OWN: bool>(
     model: &Model,
     block: &Block,
     sums: &mut S,
@@ -229,27 +242,84 @@ where
     S: ForceSums + ?Sized,
 {
     let single = model.n_classes == 1;
+    let mut own = OwnShare::default();
     let mut bits = block.push;
     while bits != 0 {
         let k = bits.trailing_zeros() as usize;
         bits &= bits - 1;
         let (i, j) = (block.owner[k] as usize, block.j[k] as usize);
+        if OWN && i != own.owner {
+            own.add_to::<S, DAMPED>(sums)?;
+            own = OwnShare {
+                owner: i,
+                ..OwnShare::default()
+            };
+        }
         if DAMPED {
             let pair = if single { 0 } else { block.pair[k] as usize };
             let b = model.damp_pair[pair / MAX_CLASSES][pair % MAX_CLASSES];
-            sums.add_damp(i, b)?;
+            if OWN {
+                own.damp = checked_sum(own.damp, b, i)?;
+            } else {
+                sums.add_damp(i, b)?;
+            }
             sums.add_damp(j, b)?;
         }
         let f = [block.f[0][k], block.f[1][k], block.f[2][k]];
-        // −f, as the entry-by-entry kernel's `0 − f` into the particle's own sum.
-        let mut minus = [0; 3];
-        for axis in 0..3 {
-            minus[axis] = 0i64.checked_sub(f[axis]).ok_or(overflow("force sum", i))?;
+        if OWN {
+            for axis in 0..3 {
+                own.force[axis] = own.force[axis]
+                    .checked_sub(f[axis])
+                    .ok_or(overflow("force sum", i))?;
+            }
+        } else {
+            // −f, as the entry-by-entry kernel's `0 − f` into the particle's own sum.
+            let mut minus = [0; 3];
+            for axis in 0..3 {
+                minus[axis] = 0i64.checked_sub(f[axis]).ok_or(overflow("force sum", i))?;
+            }
+            sums.add_force(i, minus)?;
         }
-        sums.add_force(i, minus)?;
         sums.add_force(j, f)?;
     }
+    if OWN {
+        own.add_to::<S, DAMPED>(sums)?;
+    }
     Ok(())
+}
+
+/// A particle's own share of its contacts in a block, summed over its entries.
+struct OwnShare {
+    /// The particle (`usize::MAX`: none yet).
+    owner: usize,
+    /// The sum of `−f` over its pushing contacts (raw Force).
+    force: [i64; 3],
+    /// The sum of its contacts' dashpot terms (damped kernels only).
+    damp: i64,
+}
+
+impl Default for OwnShare {
+    fn default() -> Self {
+        OwnShare {
+            owner: usize::MAX,
+            force: [0; 3],
+            damp: 0,
+        }
+    }
+}
+
+impl OwnShare {
+    /// Adds the share into the particle's sums (nothing when there is no particle).
+    #[inline(always)]
+    fn add_to<S: ForceSums + ?Sized, const DAMPED: bool>(&self, sums: &mut S) -> Result<(), Error> {
+        if self.owner == usize::MAX {
+            return Ok(());
+        }
+        if DAMPED {
+            sums.add_damp(self.owner, self.damp)?;
+        }
+        sums.add_force(self.owner, self.force)
+    }
 }
 
 /// The last pass of a block with an entry for the one-entry path, particle by particle as
@@ -443,5 +513,60 @@ mod tests {
             }
         }
         assert_eq!((whole, mixed, failed), (4, 4, 8));
+    }
+
+    /// The forces' pass adds the same sums whether it sums each particle's own share first
+    /// or adds entry by entry, and both are the plain sums of ±f (and the dashpot terms) over
+    /// the pushing contacts, computed here one contact at a time.
+    #[test]
+    fn the_forces_pass_adds_plain_sums_either_way() {
+        use super::{add_forces, Block, BLOCK};
+        use crate::sums::SliceSums;
+        let model = one_class_model(Ratio::from_num(0.5));
+        let b = model.damp_pair[0][0];
+        assert_ne!(b, 0);
+        let n = 40;
+        for seed in 1..=20u64 {
+            let mut rng = xorshift(seed);
+            let mut block = Block::default();
+            // Runs of entries per particle, particles in order, some with none.
+            let mut owner = 0u32;
+            for k in 0..BLOCK {
+                owner += rng().is_multiple_of(3) as u32;
+                block.owner[k] = owner.min(n - 1);
+                let j = (block.owner[k] + 1 + (rng() % (n as u64 - 1)) as u32) % n;
+                block.j[k] = j;
+                for axis in 0..3 {
+                    block.f[axis][k] = (rng() % 2_000_001) as i64 - 1_000_000;
+                }
+            }
+            block.push = rng() & rng();
+            let mut want = (vec![[0i64; 3]; n as usize], vec![0i64; n as usize]);
+            for k in (0..BLOCK).filter(|k| block.push >> k & 1 != 0) {
+                let (i, j) = (block.owner[k] as usize, block.j[k] as usize);
+                for axis in 0..3 {
+                    want.0[i][axis] -= block.f[axis][k];
+                    want.0[j][axis] += block.f[axis][k];
+                }
+                want.1[i] += b;
+                want.1[j] += b;
+            }
+            let run = |own: bool| {
+                let (mut forces, mut damp) = (vec![[0i64; 3]; n as usize], vec![0i64; n as usize]);
+                let mut sums = SliceSums {
+                    forces: &mut forces,
+                    damp: &mut damp,
+                };
+                let done = if own {
+                    add_forces::<_, true, true>(&model, &block, &mut sums)
+                } else {
+                    add_forces::<_, true, false>(&model, &block, &mut sums)
+                };
+                assert_eq!(done, Ok(()));
+                (forces, damp)
+            };
+            assert_eq!(run(true), want, "seed {seed}");
+            assert_eq!(run(false), want, "seed {seed}");
+        }
     }
 }
