@@ -7,7 +7,8 @@
 //!
 //! Each pass runs over the block's entries as one loop, not one loop per particle, whose
 //! ends (after a varying, short count of entries) the CPU mispredicts: each slot records the
-//! particle whose entry it holds, and the forces go straight into both particles' sums
+//! particle whose entry it holds, and the forces go straight into both particles' sums, or,
+//! in a small system, into the partner's and into the particle's own share, added once
 //! (integer sums: the order does not change them).
 
 use super::forces::{Particle, WallSums};
