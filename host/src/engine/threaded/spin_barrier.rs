@@ -29,6 +29,9 @@ pub struct SpinBarrier {
     yields: u32,
     arrived: AtomicUsize,
     generation: AtomicUsize,
+    /// Waiters that may be asleep on `wake`: the last to arrive wakes them only when there
+    /// are any (a wake-up is a system call, ~0.25 µs here, at every barrier otherwise).
+    sleepers: AtomicUsize,
     lock: Mutex<()>,
     wake: Condvar,
 }
@@ -48,6 +51,7 @@ impl SpinBarrier {
             yields: if threads <= cores() { YIELDS } else { 0 },
             arrived: AtomicUsize::new(0),
             generation: AtomicUsize::new(0),
+            sleepers: AtomicUsize::new(0),
             lock: Mutex::new(()),
             wake: Condvar::new(),
         }
@@ -59,12 +63,14 @@ impl SpinBarrier {
         let generation = self.generation.load(Ordering::Acquire);
         if self.arrived.fetch_add(1, Ordering::AcqRel) + 1 == self.threads {
             self.arrived.store(0, Ordering::Relaxed);
-            // Under the lock, so a waiter cannot check the generation, miss this increment
-            // and then sleep through the notification.
-            let guard = self.lock.lock().unwrap_or_else(PoisonError::into_inner);
-            self.generation.fetch_add(1, Ordering::Release);
-            drop(guard);
-            self.wake.notify_all();
+            // Sequentially consistent with a sleeper's count and check: either the sleeper
+            // sees this increment and does not sleep, or this sees the sleeper and wakes it
+            // (under the lock, which the sleeper holds from its count until it waits).
+            self.generation.fetch_add(1, Ordering::SeqCst);
+            if self.sleepers.load(Ordering::SeqCst) != 0 {
+                drop(self.lock.lock().unwrap_or_else(PoisonError::into_inner));
+                self.wake.notify_all();
+            }
             return;
         }
         for _ in 0..SPINS {
@@ -80,12 +86,14 @@ impl SpinBarrier {
             std::thread::yield_now();
         }
         let mut guard = self.lock.lock().unwrap_or_else(PoisonError::into_inner);
-        while self.generation.load(Ordering::Acquire) == generation {
+        self.sleepers.fetch_add(1, Ordering::SeqCst);
+        while self.generation.load(Ordering::SeqCst) == generation {
             guard = self
                 .wake
                 .wait(guard)
                 .unwrap_or_else(PoisonError::into_inner);
         }
+        self.sleepers.fetch_sub(1, Ordering::SeqCst);
     }
 }
 
@@ -93,6 +101,44 @@ impl SpinBarrier {
 mod tests {
     use super::*;
     use std::sync::atomic::AtomicU64;
+
+    /// A waiter that has gone to sleep (its partner arrives long after the spins and the
+    /// polls) is woken by the last arrival, round after round. The waiter is a detached
+    /// thread, so that a lost wake-up fails the test instead of hanging it.
+    #[test]
+    fn a_sleeping_waiter_is_woken_by_the_last_arrival() {
+        use std::sync::Arc;
+        let shared = Arc::new((SpinBarrier::new(2), AtomicU64::new(0), AtomicU64::new(0)));
+        let theirs = Arc::clone(&shared);
+        std::thread::spawn(move || {
+            let (barrier, entered, passed) = &*theirs;
+            for round in 1..=3 {
+                entered.store(round, Ordering::SeqCst);
+                barrier.wait();
+                passed.store(round, Ordering::SeqCst);
+            }
+        });
+        let (barrier, entered, passed) = &*shared;
+        let until = |what: &str, done: &dyn Fn() -> bool| {
+            let start = std::time::Instant::now();
+            while !done() {
+                assert!(start.elapsed().as_secs() < 20, "{what}");
+                std::thread::sleep(std::time::Duration::from_millis(2));
+            }
+        };
+        for round in 1..=3 {
+            // The spins and polls before a waiter sleeps take well under a second.
+            until("the waiter never slept", &|| {
+                entered.load(Ordering::SeqCst) == round
+                    && barrier.sleepers.load(Ordering::SeqCst) != 0
+            });
+            assert_eq!(passed.load(Ordering::SeqCst), round - 1);
+            barrier.wait();
+            until("the sleeping waiter was not woken", &|| {
+                passed.load(Ordering::SeqCst) == round
+            });
+        }
+    }
 
     #[test]
     fn no_thread_passes_a_round_before_all_have_arrived() {
