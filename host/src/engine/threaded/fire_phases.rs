@@ -82,8 +82,11 @@ impl<'f> FireIteration<'f> {
         t: usize,
     ) -> Result<(), (usize, StepError)> {
         each_block(crew, &crew.work.sums, t, |b, k, velocities| {
-            gather(model, &crew.work, b, k, velocities)?;
-            k.fire_sums = particle_sums(self.fm, classes, k.first, &k.new_v, &k.v[..])?;
+            gather(model, &crew.work, b, k)?;
+            // SAFETY: the sums phase writes none of the state (only the block buffers).
+            #[allow(unsafe_code)]
+            let v = unsafe { velocities.as_plain() };
+            k.fire_sums = particle_sums(self.fm, classes, k.first, &k.new_v, v)?;
             Ok(())
         })
     }
@@ -138,9 +141,11 @@ impl<'f> FireIteration<'f> {
         mv: &FireMove,
         t: usize,
     ) -> Result<(), (usize, StepError)> {
-        // The block's velocities as the sums phase copied them (only the drift changes them).
-        each_block(crew, &crew.work.kick, t, |_, k, _| {
-            kick_particles(model, self.fm, mv, classes, k.first, &mut k.new_v, &k.v[..])
+        each_block(crew, &crew.work.kick, t, |_, k, velocities| {
+            // SAFETY: the kick phase writes none of the state (only the block buffers).
+            #[allow(unsafe_code)]
+            let v = unsafe { velocities.as_plain() };
+            kick_particles(model, self.fm, mv, classes, k.first, &mut k.new_v, v)
         })
     }
 

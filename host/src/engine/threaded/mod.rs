@@ -101,11 +101,7 @@ impl Engine {
                 let kicked: usize = sc
                     .kicked
                     .iter()
-                    .filter_map(|k| {
-                        k.lock().ok().map(|k| {
-                            24 * (k.new_v.len() + k.v.len() + k.x.len()) + 8 * k.damp.len()
-                        })
-                    })
+                    .filter_map(|k| k.lock().ok().map(|k| 24 * k.new_v.len() + 8 * k.damp.len()))
                     .sum();
                 let found: usize = sc
                     .found

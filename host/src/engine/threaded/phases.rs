@@ -64,12 +64,6 @@ impl Iteration for DynamicStep {
 pub(super) struct Kicked {
     pub(super) new_v: Vec<[i64; 3]>,
     pub(super) damp: Vec<i64>,
-    /// The block's velocities, copied out of the shared state when its sums are gathered and
-    /// stored back by the drift: the lanes of the kick, FIRE's sums and the drift take plain
-    /// slices.
-    pub(super) v: Vec<[polypack_core::Speed; 3]>,
-    /// The block's positions during the drift (see `v`).
-    pub(super) x: Vec<[polypack_core::Length; 3]>,
     /// FIRE: the block's sums (step 1), from the sums phase to worker 0.
     pub(super) fire_sums: polypack_core::FireSums,
     /// FIRE: the block's first particle.
@@ -122,16 +116,13 @@ pub(super) fn force_phase<C: ClassMap>(
 }
 
 /// Takes every worker's sums over kick block `b` (where that worker added any) into the
-/// block's buffer `k`, leaving them zero for the next step, and copies the block's
-/// `velocities` into it.
+/// block's buffer `k`, leaving them zero for the next step.
 pub(super) fn gather(
     model: &Model,
     work: &Work<'_>,
     b: usize,
     k: &mut Kicked,
-    velocities: &Chunk<'_, polypack_core::Speed>,
 ) -> Result<(), Error> {
-    velocities.copy_into(&mut k.v);
     let range = work.kick_blocks[b].clone();
     k.new_v.resize(range.len(), [0; 3]);
     k.damp
@@ -168,9 +159,12 @@ pub(super) fn kick_phase<C: ClassMap>(
         let range = work.kick_blocks[b].clone();
         let mut k = work.kicked(b).map_err(panicked)?;
         let k = &mut *k;
-        gather(model, work, b, k, &sh.velocities.chunk(range.clone())).map_err(fail)?;
-        kick_velocities(model, classes, range.start, &mut k.new_v, &k.damp, &k.v[..])
-            .map_err(fail)?;
+        gather(model, work, b, k).map_err(fail)?;
+        let velocities = sh.velocities.chunk(range.clone());
+        // SAFETY: the kick phase writes none of the state (only the block buffers).
+        #[allow(unsafe_code)]
+        let v = unsafe { velocities.as_plain() };
+        kick_velocities(model, classes, range.start, &mut k.new_v, &k.damp, v).map_err(fail)?;
     }
     Ok(())
 }
@@ -192,9 +186,8 @@ pub(super) fn drift_phase(
 pub(super) type Chunk<'a, T> = crate::engine::threaded::shared_vectors::SharedChunk<'a, T>;
 
 /// For each drift block worker `t` takes, `drift(new velocities, velocities, positions,
-/// reference positions)` on plain copies of the block's velocities (from its kick) and
-/// positions, which moves the block and says whether a particle moved far; then stores both
-/// back into the shared state, in place.
+/// reference positions)` on the block's velocities and positions in the shared state, in
+/// place, which moves the block and says whether a particle moved far.
 pub(super) fn drift_blocks(
     sh: &Shared<'_, '_>,
     work: &Work<'_>,
@@ -209,13 +202,16 @@ pub(super) fn drift_blocks(
     let mut moved = false;
     for b in work.drift.taken_by(t) {
         let range = work.kick_blocks[b].clone();
-        let mut k = work.kicked(b)?;
-        let Kicked { new_v, v, x, .. } = &mut *k;
-        let mut positions = sh.positions.chunk(range.clone());
-        positions.copy_into(x);
-        moved |= drift(new_v, v, x, &sh.neighbors.reference()[range.clone()]);
-        sh.velocities.chunk(range).store(v);
-        positions.store(x);
+        let k = work.kicked(b)?;
+        let (mut positions, mut velocities) = (
+            sh.positions.chunk(range.clone()),
+            sh.velocities.chunk(range.clone()),
+        );
+        // SAFETY: in the drift phase each block is taken by one worker (`Segments`), and no
+        // thread reads another block's positions or velocities until the barrier after it.
+        #[allow(unsafe_code)]
+        let (x, v) = unsafe { (positions.as_plain_mut(), velocities.as_plain_mut()) };
+        moved |= drift(&k.new_v, v, x, &sh.neighbors.reference()[range]);
     }
     work.scratch[t].moved.fetch_or(moved, Ordering::Relaxed);
     Ok(())

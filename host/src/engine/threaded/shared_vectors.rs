@@ -4,12 +4,20 @@
 //! between steps, and the other core then fetched its half back across cores at the next
 //! force phase (perf: partner loads took twice the share of the force loop that they take on
 //! one thread); here each thread writes its own chunk in place and keeps it in its cache.
+//!
+//! The lanes of the kick, FIRE's sums and the drift take plain slices, which
+//! [`SharedChunk::as_plain`] and [`SharedChunk::as_plain_mut`] lend in place in the phases
+//! where no other thread touches a block (copying each block out and back took 5.7 % of a
+//! 2-thread FIRE iteration's samples at 27,000 spheres): the host's only `unsafe` code, two
+//! reinterpretations of the atomics as the plain integers they hold, each with its contract.
+#![allow(unsafe_code)]
 
 use polypack_core::{Length, Speed, Vectors, VectorsMut};
 use std::marker::PhantomData;
 use std::sync::atomic::{AtomicI64, Ordering};
 
-/// A fixed-point type stored as its raw bits.
+/// A fixed-point type stored as its raw bits: an `i64` in memory (both implementations are
+/// `fixed`'s transparent wrappers of one), every bit pattern a value.
 pub trait RawBits: Copy {
     /// The raw bits.
     fn raw(self) -> i64;
@@ -105,10 +113,39 @@ impl<T: RawBits> Vectors<T> for SharedChunk<'_, T> {
 }
 
 impl<T: RawBits> SharedChunk<'_, T> {
-    /// Copies the chunk into `out` (resized to it): the lanes take plain slices.
-    pub fn copy_into(&self, out: &mut Vec<[T; 3]>) {
-        out.clear();
-        out.extend(self.items.iter().map(read));
+    /// The chunk's vectors as a plain slice, read in place.
+    ///
+    /// # Safety
+    /// No thread may write any of the chunk's particles while the slice lives: the stepping
+    /// threads call it only in phases that write none of the state (a barrier ends every
+    /// drift phase, the only one that writes it).
+    pub unsafe fn as_plain(&self) -> &[[T; 3]] {
+        const { assert!(size_of::<[T; 3]>() == size_of::<[AtomicI64; 3]>()) };
+        const { assert!(align_of::<T>() <= align_of::<AtomicI64>()) };
+        // SAFETY: `T` is an i64 in memory with every bit pattern a value (`RawBits`), of the
+        // atomics' size and no larger alignment, so the items are `len` valid `[T; 3]`; the
+        // atomics hold their values in `UnsafeCell`s, which allow a plain read, and the
+        // caller guarantees no write while the slice lives.
+        unsafe { std::slice::from_raw_parts(self.items.as_ptr().cast(), self.items.len()) }
+    }
+
+    /// The chunk's vectors as a plain mutable slice, written in place.
+    ///
+    /// # Safety
+    /// No other thread may read or write any of the chunk's particles while the slice lives:
+    /// the stepping threads call it only in the drift phase, where each block is taken by one
+    /// worker and no thread reads another block's state.
+    pub unsafe fn as_plain_mut(&mut self) -> &mut [[T; 3]] {
+        const { assert!(size_of::<[T; 3]>() == size_of::<[AtomicI64; 3]>()) };
+        const { assert!(align_of::<T>() <= align_of::<AtomicI64>()) };
+        // SAFETY: as in `as_plain`; writing through the atomics' `UnsafeCell`s is allowed,
+        // and the caller guarantees that no other thread accesses these items meanwhile.
+        unsafe {
+            std::slice::from_raw_parts_mut(
+                self.items.as_ptr().cast::<[T; 3]>().cast_mut(),
+                self.items.len(),
+            )
+        }
     }
 
     /// Stores `v` into the chunk's particles from its first on.
@@ -170,9 +207,11 @@ mod tests {
         assert_eq!(c.at(1), v[3]);
         c.set(1, w);
         assert_eq!(s.at(3), w);
-        let mut plain = Vec::new();
-        c.copy_into(&mut plain);
-        assert_eq!(plain, [v[2], w]);
+        // SAFETY: one thread: nothing else reads or writes the chunk.
+        assert_eq!(unsafe { c.as_plain() }, [v[2], w]);
+        let plain = unsafe { c.as_plain_mut() };
+        plain[0] = w;
+        assert_eq!((s.at(2), s.at(3)), (w, w));
         c.store(&[w, v[2]]);
         assert_eq!((s.at(2), s.at(3)), (w, v[2]));
         c.store(&[v[2], w]);
