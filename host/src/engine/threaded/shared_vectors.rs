@@ -117,16 +117,14 @@ impl<T: RawBits> SharedChunk<'_, T> {
     ///
     /// # Safety
     /// No thread may write any of the chunk's particles while the slice lives: the stepping
-    /// threads call it only in phases that write none of the state (a barrier ends every
-    /// drift phase, the only one that writes it).
+    /// threads call it only in the kick and sums phases, which write none of the state,
+    /// and barriers separate those from every write (the drift phase, a call's copies in
+    /// and out, a rebuild's wrap).
     pub unsafe fn as_plain(&self) -> &[[T; 3]] {
-        const { assert!(size_of::<[T; 3]>() == size_of::<[AtomicI64; 3]>()) };
-        const { assert!(align_of::<T>() <= align_of::<AtomicI64>()) };
-        // SAFETY: `T` is an i64 in memory with every bit pattern a value (`RawBits`), of the
-        // atomics' size and no larger alignment, so the items are `len` valid `[T; 3]`; the
-        // atomics hold their values in `UnsafeCell`s, which allow a plain read, and the
-        // caller guarantees no write while the slice lives.
-        unsafe { std::slice::from_raw_parts(self.items.as_ptr().cast(), self.items.len()) }
+        // SAFETY: the items are `len` valid `[T; 3]` (`first`); the atomics hold their values
+        // in `UnsafeCell`s, which allow a plain read, and the caller guarantees no write while
+        // the slice lives.
+        unsafe { std::slice::from_raw_parts(self.first(), self.items.len()) }
     }
 
     /// The chunk's vectors as a plain mutable slice, written in place.
@@ -136,16 +134,17 @@ impl<T: RawBits> SharedChunk<'_, T> {
     /// the stepping threads call it only in the drift phase, where each block is taken by one
     /// worker and no thread reads another block's state.
     pub unsafe fn as_plain_mut(&mut self) -> &mut [[T; 3]] {
-        const { assert!(size_of::<[T; 3]>() == size_of::<[AtomicI64; 3]>()) };
-        const { assert!(align_of::<T>() <= align_of::<AtomicI64>()) };
         // SAFETY: as in `as_plain`; writing through the atomics' `UnsafeCell`s is allowed,
         // and the caller guarantees that no other thread accesses these items meanwhile.
-        unsafe {
-            std::slice::from_raw_parts_mut(
-                self.items.as_ptr().cast::<[T; 3]>().cast_mut(),
-                self.items.len(),
-            )
-        }
+        unsafe { std::slice::from_raw_parts_mut(self.first(), self.items.len()) }
+    }
+
+    /// The first item as a `[T; 3]`: `T` is an i64 in memory with every bit pattern a value
+    /// ([`RawBits`]), of the atomics' size and no larger alignment (checked at compile time).
+    fn first(&self) -> *mut [T; 3] {
+        const { assert!(size_of::<[T; 3]>() == size_of::<[AtomicI64; 3]>()) };
+        const { assert!(align_of::<T>() <= align_of::<AtomicI64>()) };
+        self.items.as_ptr().cast::<[T; 3]>().cast_mut()
     }
 
     /// Stores `v` into the chunk's particles from its first on.
