@@ -103,10 +103,16 @@ pub fn count_contacts<C: ClassMap>(
                 pair_counts[i] = pair_counts[i].saturating_add(1);
                 pair_counts[jj] = pair_counts[jj].saturating_add(1);
                 let overlap = Length::from_bits(ri + model.radius[cj] - r);
+                // The pair's owner first, whichever list holds it.
+                let (owner, other) = if crate::image::reversed(e) {
+                    (j, i as u32)
+                } else {
+                    (i as u32, j)
+                };
                 push(
                     Contact {
-                        i: i as u32,
-                        partner: ContactPartner::Particle(j),
+                        i: owner,
+                        partner: ContactPartner::Particle(other),
                         overlap,
                     },
                     &mut out,

@@ -13,10 +13,15 @@
 
 use crate::units::Length;
 
-/// Bits of an entry that hold the partner's index; the image code is above them.
-const INDEX_BITS: u32 = 28;
+/// Bits of an entry that hold the partner's index; the image code is above them, and the
+/// top bit says whether the pair is [`reversed`].
+const INDEX_BITS: u32 = 27;
 
-/// Most particles a neighbour list can index (the entry's top four bits are the image).
+/// Bits of the image code.
+const CODE_BITS: u32 = 4;
+
+/// Most particles a neighbour list can index (the entry's top five bits are the image and
+/// the reversal).
 pub const MAX_PARTICLES: usize = 1 << INDEX_BITS;
 
 /// Image codes: `(sx + 1) + 3 (sy + 1)` for shifts `sx, sy ∈ {−1, 0, 1}` box lengths.
@@ -25,7 +30,7 @@ pub(crate) const IMAGES: usize = 9;
 /// Every value the entry's top bits can hold: the shift table has a row for each (those
 /// past [`IMAGES`] zero and never listed), so indexing it by [`code`] needs no bounds test
 /// in the force loop.
-pub(crate) const CODES: usize = 1 << (u32::BITS - INDEX_BITS);
+pub(crate) const CODES: usize = 1 << CODE_BITS;
 
 /// The partner's index of a list entry.
 #[inline(always)]
@@ -36,13 +41,22 @@ pub fn partner(entry: u32) -> usize {
 /// The image code of a list entry.
 #[inline(always)]
 pub(crate) fn code(entry: u32) -> usize {
-    (entry >> INDEX_BITS) as usize
+    ((entry >> INDEX_BITS) as usize) & (CODES - 1)
 }
 
-/// The entry of partner `j` (below [`MAX_PARTICLES`]) at image code `code`.
+/// Whether the pair of a list entry is reversed: its force is computed from the partner's
+/// side, `x_i − x_j − shift` (exactly the negated separation), since the partner owns the
+/// pair ([`crate::neighbor`]) though the entry sits in the other particle's list.
 #[inline(always)]
-pub(crate) fn entry(j: usize, code: u32) -> u32 {
-    j as u32 | (code << INDEX_BITS)
+pub fn reversed(entry: u32) -> bool {
+    entry >> (INDEX_BITS + CODE_BITS) != 0
+}
+
+/// The entry of partner `j` (below [`MAX_PARTICLES`]) at image code `code`, [`reversed`]
+/// or not.
+#[inline(always)]
+pub(crate) fn entry(j: usize, code: u32, reversed: bool) -> u32 {
+    j as u32 | (code << INDEX_BITS) | (u32::from(reversed) << (INDEX_BITS + CODE_BITS))
 }
 
 /// The code of shifts `s` (each in −1..=1 box lengths).
@@ -57,12 +71,26 @@ pub(crate) fn shifts_of(code: u32) -> [i64; 2] {
     [(code % 3) as i64 - 1, (code / 3) as i64 - 1]
 }
 
-/// The shift of each image code, raw Length: `[sx L_x, sy L_y]` (zero past [`IMAGES`]).
-pub(crate) fn shift_table(box_len: [i64; 2]) -> [[i64; 2]; CODES] {
-    let mut t = [[0; 2]; CODES];
-    for (c, s) in t.iter_mut().enumerate().take(IMAGES) {
+/// Every value of an entry's image code and reversal bit together ([`sided_code`]).
+pub(crate) const SIDED_CODES: usize = 2 * CODES;
+
+/// An entry's image code with its [`reversed`] bit above it: the row of the shift table
+/// that gives the separation from the owner's side.
+#[inline(always)]
+pub(crate) fn sided_code(entry: u32) -> usize {
+    (entry >> INDEX_BITS) as usize
+}
+
+/// The shift of each image code, raw Length: `[sx L_x, sy L_y]` (zero past [`IMAGES`]), and
+/// from [`CODES`] on, for reversed entries, the same shifts negated: the partner's side of
+/// the pair, so that `x_i − x_j − shift` is a reversed pair's separation as its owner sees
+/// it.
+pub(crate) fn shift_table(box_len: [i64; 2]) -> [[i64; 2]; SIDED_CODES] {
+    let mut t = [[0; 2]; SIDED_CODES];
+    for c in 0..IMAGES {
         let k = shifts_of(c as u32);
-        *s = [k[0] * box_len[0], k[1] * box_len[1]];
+        t[c] = [k[0] * box_len[0], k[1] * box_len[1]];
+        t[CODES + c] = t[c].map(|s| -s);
     }
     t
 }
@@ -135,9 +163,12 @@ mod tests {
                 let c = code_of([sx, sy]);
                 assert!(c < IMAGES as u32);
                 assert_eq!(shifts_of(c), [sx, sy]);
-                let e = entry(MAX_PARTICLES - 1, c);
-                assert_eq!(partner(e), MAX_PARTICLES - 1);
-                assert_eq!(code(e), c as usize);
+                for turned in [false, true] {
+                    let e = entry(MAX_PARTICLES - 1, c, turned);
+                    assert_eq!(partner(e), MAX_PARTICLES - 1);
+                    assert_eq!(code(e), c as usize);
+                    assert_eq!(reversed(e), turned);
+                }
             }
         }
     }

@@ -66,6 +66,21 @@ pub enum ForceKernel {
     Lanes,
 }
 
+/// Which list holds a pair of particles of one size level ([`Model::set_pair_listing`]);
+/// every way gives the same bits (a pair's force is computed from its owner's side, the
+/// particle of lower id, whichever list holds it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PairListing {
+    /// [`PairListing::Later`] from [`crate::neighbor::LATER_FROM`] particles on,
+    /// [`PairListing::Owner`] below (the default).
+    BySize,
+    /// The owner's list.
+    Owner,
+    /// The list of the particle stored later, the pair marked reversed when the other owns
+    /// it: the force loop then meets each partner just after its own turn, in the cache.
+    Later,
+}
+
 /// Derived, immutable tables for the kernels.
 #[derive(Debug, Clone)]
 pub struct Model {
@@ -81,6 +96,8 @@ pub struct Model {
     pub(crate) blocked: bool,
     /// ... and classifies them on IFMA lanes (only where the CPU has them).
     pub(crate) lanes: bool,
+    /// Which list holds a pair within a size level.
+    pub(crate) pair_listing: PairListing,
     /// `(R_i + R_j + skin)^2`, raw, twice the Length fraction.
     pub(crate) cutoff2: [[u128; MAX_CLASSES]; MAX_CLASSES],
     /// `dt / m`, raw Q.60.
@@ -111,7 +128,7 @@ pub struct Model {
     pub(crate) dt: i64,
     pub(crate) box_len: [i64; 2],
     /// The shift of each periodic image code of a list entry ([`crate::image`]).
-    pub(crate) image_shift: [[i64; 2]; crate::image::CODES],
+    pub(crate) image_shift: [[i64; 2]; crate::image::SIDED_CODES],
     pub(crate) skin: i64,
     /// `(skin / 2)^2`, raw, twice the Length fraction.
     pub(crate) half_skin2: u128,
@@ -226,6 +243,7 @@ impl Model {
             pair_law: [[crate::contact_law::PairLaw::default(); MAX_CLASSES]; MAX_CLASSES],
             lane_laws: crate::lanes::LaneLaws::default(),
             blocked: lanes,
+            pair_listing: PairListing::BySize,
             lanes,
             kick: [0; MAX_CLASSES],
             mass: [0; MAX_CLASSES],
@@ -244,7 +262,7 @@ impl Model {
             box_len: [spec.box_x.to_bits(), spec.box_y.to_bits()],
             // Filled once the box is known to be valid (a product with an unchecked side
             // could overflow).
-            image_shift: [[0; 2]; crate::image::CODES],
+            image_shift: [[0; 2]; crate::image::SIDED_CODES],
             skin,
             half_skin2: 0,
             axis_half_skin: 0,
@@ -456,6 +474,17 @@ impl Model {
         self.blocked = kernel != ForceKernel::Entries;
         self.lanes = kernel == ForceKernel::Lanes && crate::lanes::available();
         self.force_kernel()
+    }
+
+    /// Which list holds a pair within a size level.
+    pub fn pair_listing(&self) -> PairListing {
+        self.pair_listing
+    }
+
+    /// Sets which list holds a pair within a size level from the next list build on (the
+    /// bits are the same every way).
+    pub fn set_pair_listing(&mut self, listing: PairListing) {
+        self.pair_listing = listing;
     }
 
     /// Largest speed component the step accepts before reporting a blow-up.

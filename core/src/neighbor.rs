@@ -3,12 +3,21 @@
 //! Classes are grouped into levels, one per doubling of the diameter; level `l` is binned
 //! in a grid of cell size `2 R_max(l) + skin`. A particle scans its own level and every larger
 //! one, at most 3 cells per axis each, so a small particle never scans the hundreds of small
-//! cells that a single grid sized for `d_max` would make it visit. A pair is found once: by
-//! the particle of the smaller level, or within a level by the lower id (see
+//! cells that a single grid sized for `d_max` would make it visit. A pair is owned by the
+//! particle of the smaller level, or within a level by the lower id (see
 //! [`NeighborBuffers::ids`]). Which of the two owns a pair decides the sign of the separation
 //! its force is computed from, and so the rounding of that force: tying ownership to ids, not
 //! to where particles are stored, lets the caller store them in any order (a spatial one, for
 //! the cache) and get the same bits.
+//!
+//! A pair is listed once: across levels in the smaller particle's list; within a level in
+//! its owner's list, or (from [`LATER_FROM`] particles on, by default: [`PairListing`]) in
+//! the list of the one stored later, marked [`crate::image::reversed`] when the other owns
+//! it. So in a large system a partner within a level is stored before the particle whose
+//! list holds it, and the force loop, going through the particles in storage order, finds
+//! the partner's position and sums where it has just left them, in the cache: with the
+//! partner stored after, the loop's first touch of it went to the last-level cache or to
+//! memory.
 //!
 //! The list is rebuilt when some particle has moved more than half the skin since the last
 //! build, so any pair not in the list is still apart.
@@ -16,10 +25,18 @@
 use crate::classes::ClassMap;
 use crate::error::{Buffer, Error};
 use crate::image;
-use crate::model::{Model, MAX_LEVELS};
+use crate::model::{Model, PairListing, MAX_LEVELS};
 use crate::pair::{norm2, separation};
 use crate::units::Length;
 use crate::vectors::{Vectors, VectorsMut};
+
+/// Particles from which a pair within a level is listed with the particle stored later
+/// by default ([`PairListing::BySize`]; see the module's documentation): FIRE iterations at
+/// 147,000 spheres ran 1.27× faster so, at 972,000 1.11×; at 27,000, whose state the
+/// last-level cache holds, 0.96–0.99×, and at 3000 0.90× (the forces' pass there sums each
+/// particle's share while its entries last, and reversed pairs break those runs;
+/// `docs/performance.md`).
+pub const LATER_FROM: usize = 1 << 16;
 
 /// Caller-provided storage of the neighbour search.
 #[derive(Debug)]
@@ -55,9 +72,16 @@ pub struct ListState {
     z_lo: i64,
     valid: bool,
     builds: u64,
+    later: bool,
 }
 
 impl ListState {
+    /// Whether the list holds its pairs within a level with the particle stored later (and so
+    /// may hold [`crate::image::reversed`] entries): fixed when a build bins the particles,
+    /// by [`crate::PairListing`].
+    pub fn later(&self) -> bool {
+        self.later
+    }
     /// How many times the list has been built.
     pub fn builds(&self) -> u64 {
         self.builds
@@ -122,8 +146,9 @@ impl<'a> NeighborList<'a> {
     }
 
     /// The list entries of particle `i`'s neighbours (all with a larger level, or the same
-    /// level and a larger id): each is the partner's index ([`crate::image::partner`]) and the
-    /// periodic image the pair uses.
+    /// level and, as [`crate::PairListing`] says, a larger id or stored before `i`): each is
+    /// the partner's index ([`crate::image::partner`]), the periodic image the pair uses and
+    /// whether the partner owns the pair ([`crate::image::reversed`]).
     #[inline(always)]
     pub fn neighbors(&self, i: usize) -> &[u32] {
         self.span(i, i + 1)
@@ -200,7 +225,8 @@ impl<'a> NeighborList<'a> {
                 let j = image::partner(*e);
                 let wj = image::shifts_of(b.cell_of[j]);
                 if wi != wj {
-                    *e = image::entry(j, image::rewrapped(image::code(*e) as u32, wi, wj));
+                    let code = image::rewrapped(image::code(*e) as u32, wi, wj);
+                    *e = image::entry(j, code, image::reversed(*e));
                 }
             }
         }
@@ -269,6 +295,11 @@ impl<'a> NeighborList<'a> {
     ) -> Result<(), Error> {
         self.st.valid = false;
         let n = positions.count();
+        self.st.later = match model.pair_listing {
+            PairListing::BySize => n >= LATER_FROM,
+            PairListing::Owner => false,
+            PairListing::Later => true,
+        };
         let b = &mut self.bufs;
         for (len, need) in [
             (b.cell_items.len(), n),
@@ -284,7 +315,7 @@ impl<'a> NeighborList<'a> {
         if n > image::MAX_PARTICLES {
             return Err(Error::InvalidParameter {
                 name: "particles",
-                allowed: "at most 2^28 particles (the list entry's index bits)",
+                allowed: "at most 2^27 particles (the list entry's index bits)",
             });
         }
         if classes.covers().is_some_and(|c| c < n) {
@@ -474,13 +505,18 @@ impl Grid<'_> {
         out: &mut [u32],
     ) -> usize {
         let ids = self.ids;
-        let owns = |i: usize, j: usize| {
+        let later = self.st.later;
+        // Whether `j` has the lower id, and so owns a pair within a level.
+        let lower = |j: usize, i: usize| {
             if ids.is_empty() {
-                j > i
+                j < i
             } else {
-                ids[j] > ids[i]
+                ids[j] < ids[i]
             }
         };
+        // Within a level `i` lists the partners stored before it (from `LATER_FROM` on), the
+        // pair reversed when the partner owns it; or the partners it owns.
+        let listed = |i: usize, j: usize| if later { j < i } else { lower(i, j) };
         let z_lo = self.st.z_lo;
         let mut count = 0usize;
         let cap = out.len();
@@ -508,7 +544,7 @@ impl Grid<'_> {
                             );
                             for &j in &self.cell_items[s..e] {
                                 let j = j as usize;
-                                if l == li && !owns(i, j) {
+                                if l == li && !listed(i, j) {
                                     continue;
                                 }
                                 let cj = classes.class_of(j);
@@ -517,7 +553,8 @@ impl Grid<'_> {
                                 if norm2(&d) < model.cutoff2[ci][cj] {
                                     if count < cap {
                                         let code = image::minimum_image(xi, &xj, model.box_len);
-                                        out[count] = image::entry(j, code);
+                                        let rev = later && l == li && lower(j, i);
+                                        out[count] = image::entry(j, code, rev);
                                     }
                                     count += 1;
                                 }

@@ -12,7 +12,7 @@
 
 use crate::support::paper_packing;
 use polypack_core::hash::state_hash;
-use polypack_core::ForceKernel;
+use polypack_core::{ForceKernel, PairListing};
 use polypack_host::setup::packing::{Numerics, Packing};
 use polypack_host::setup::physics::Physics;
 use std::fmt::Write as _;
@@ -106,13 +106,32 @@ const SCENES: &[Golden] = &[
     },
 ];
 
-/// The scene's final state as text, its hash, its contact count and its list builds.
-fn replay(g: &Golden) -> (String, u64, usize, u64) {
-    replay_with(g, None)
+/// How a replay's model computes its forces: the one-thread force kernel and the pair
+/// listing (`None`: the model's default).
+#[derive(Debug, Clone, Copy, Default)]
+struct Kernel {
+    force: Option<ForceKernel>,
+    listing: Option<PairListing>,
 }
 
-/// [`replay`] with the one-thread force kernel `kernel` (`None`: the model's default).
-fn replay_with(g: &Golden, kernel: Option<ForceKernel>) -> (String, u64, usize, u64) {
+impl Kernel {
+    fn set(self, model: &mut polypack_core::Model) {
+        if let Some(k) = self.force {
+            model.set_force_kernel(k);
+        }
+        if let Some(l) = self.listing {
+            model.set_pair_listing(l);
+        }
+    }
+}
+
+/// The scene's final state as text, its hash, its contact count and its list builds.
+fn replay(g: &Golden) -> (String, u64, usize, u64) {
+    replay_with(g, Kernel::default())
+}
+
+/// [`replay`] with `kernel`.
+fn replay_with(g: &Golden, kernel: Kernel) -> (String, u64, usize, u64) {
     finish(stepped_to_tail(g, 0, kernel), g, 0, 1, kernel)
 }
 
@@ -123,9 +142,9 @@ fn replay_with(g: &Golden, kernel: Option<ForceKernel>) -> (String, u64, usize, 
 /// and a scene's relaxation runs on its threads as well.
 const THREADED_TAIL: u64 = 4_000;
 
-/// The scene set up and stepped on one thread for all but its last `tail` steps, with the
-/// one-thread force kernel `kernel` (`None`: the model's default).
-fn stepped_to_tail(g: &Golden, tail: u64, kernel: Option<ForceKernel>) -> Packing {
+/// The scene set up and stepped on one thread for all but its last `tail` steps, with
+/// `kernel`.
+fn stepped_to_tail(g: &Golden, tail: u64, kernel: Kernel) -> Packing {
     let physics = Physics {
         damping: g.damping,
         ..Physics::default()
@@ -136,9 +155,7 @@ fn stepped_to_tail(g: &Golden, tail: u64, kernel: Option<ForceKernel>) -> Packin
         ..Numerics::default()
     };
     let mut p = paper_packing(&physics, g.alpha, g.particles, 1, &num).expect("setup");
-    if let Some(k) = kernel {
-        p.sim.model.set_force_kernel(k);
-    }
+    kernel.set(&mut p.sim.model);
     p.sim.run(g.steps - tail).expect("steps");
     p
 }
@@ -150,7 +167,7 @@ fn finish(
     g: &Golden,
     tail: u64,
     threads: usize,
-    kernel: Option<ForceKernel>,
+    kernel: Kernel,
 ) -> (String, u64, usize, u64) {
     p.sim.set_threads(threads);
     p.sim.run(tail).expect("steps");
@@ -164,9 +181,7 @@ fn finish(
                 r.wall_power,
             )
             .expect("relaxation model");
-        if let Some(k) = kernel {
-            p.sim.model.set_force_kernel(k);
-        }
+        kernel.set(&mut p.sim.model);
         for v in &mut p.sim.velocities {
             *v = [polypack_core::Speed::ZERO; 3];
         }
@@ -260,9 +275,15 @@ fn golden_scenes_are_the_same_bits_on_any_number_of_threads() {
     {
         let want = std::fs::read_to_string(path(g.name)).expect("golden file");
         let body = want.split_once('\n').expect("header").1;
-        let before_tail = stepped_to_tail(g, THREADED_TAIL, None);
+        let before_tail = stepped_to_tail(g, THREADED_TAIL, Kernel::default());
         for threads in [2, 3, 4] {
-            let (text, hash, _, _) = finish(before_tail.clone(), g, THREADED_TAIL, threads, None);
+            let (text, hash, _, _) = finish(
+                before_tail.clone(),
+                g,
+                THREADED_TAIL,
+                threads,
+                Kernel::default(),
+            );
             let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
             assert!(
                 first.is_none(),
@@ -286,7 +307,11 @@ fn golden_scenes_are_the_same_bits_with_every_force_kernel() {
         let want = std::fs::read_to_string(path(g.name)).expect("golden file");
         let body = want.split_once('\n').expect("header").1;
         for kernel in [ForceKernel::Entries, ForceKernel::Blocks] {
-            let (text, hash, _, _) = replay_with(g, Some(kernel));
+            let kernel = Kernel {
+                force: Some(kernel),
+                listing: None,
+            };
+            let (text, hash, _, _) = replay_with(g, kernel);
             let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
             assert!(
                 first.is_none(),
@@ -294,5 +319,45 @@ fn golden_scenes_are_the_same_bits_with_every_force_kernel() {
                 g.name
             );
         }
+    }
+}
+
+/// Either pair listing gives the golden bits (below `LATER_FROM` particles the default is the
+/// owner's list, so these scenes pin the other, whose pairs within a size level mostly sit
+/// reversed in the list of the particle stored later): with every one-thread force kernel,
+/// damped and undamped, one class and several, through a relaxation, and on two threads.
+#[test]
+fn golden_scenes_are_the_same_bits_with_either_pair_listing() {
+    for g in SCENES
+        .iter()
+        .filter(|g| ["a1-capped", "a3-capped", "a3-undamped", "a3-fire"].contains(&g.name))
+    {
+        let want = std::fs::read_to_string(path(g.name)).expect("golden file");
+        let body = want.split_once('\n').expect("header").1;
+        for force in [None, Some(ForceKernel::Entries), Some(ForceKernel::Blocks)] {
+            let kernel = Kernel {
+                force,
+                listing: Some(PairListing::Later),
+            };
+            let (text, hash, _, _) = replay_with(g, kernel);
+            let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
+            assert!(
+                first.is_none(),
+                "{} listed later with {force:?} differs at particle {first:?} (hash {hash:016x})",
+                g.name
+            );
+        }
+        let later = Kernel {
+            force: None,
+            listing: Some(PairListing::Later),
+        };
+        let tail = stepped_to_tail(g, THREADED_TAIL, later);
+        let (text, hash, _, _) = finish(tail, g, THREADED_TAIL, 2, later);
+        let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
+        assert!(
+            first.is_none(),
+            "{} listed later on 2 threads differs at particle {first:?} (hash {hash:016x})",
+            g.name
+        );
     }
 }

@@ -344,3 +344,104 @@ fn a_list_searched_in_parts_equals_the_list_built_whole() {
         assert_eq!(nl.reference(), &case.pos[..]);
     }
 }
+
+/// Listed [`PairListing::Later`], a pair within a size level sits in the list of the particle
+/// stored later, so that the force loop meets its partner where it has just left it, and is
+/// marked reversed when the partner has the lower id and so owns it (its force is computed
+/// from the owner's side); listed [`PairListing::Owner`], in its owner's list. A pair across
+/// levels sits in the smaller particle's list, not reversed. The census names the owner first
+/// either way.
+#[test]
+fn a_pair_is_listed_with_the_later_particle_and_marked_with_its_owner() {
+    use polypack_core::image::{partner, reversed};
+    use polypack_core::PairListing;
+    for ((alpha, n), listing) in [(1.0, 400), (5.0, 300), (20.0, 250)]
+        .into_iter()
+        .flat_map(|c| [(c, PairListing::Later), (c, PairListing::Owner)])
+    {
+        let mut case = random_case(alpha, n, 9, 0.2);
+        case.model.set_pair_listing(listing);
+        let later = listing == PairListing::Later;
+        let classes = PerParticle(&case.classes);
+        // Ids in an order unrelated to storage, as a spatial sort leaves them.
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        let mut ids: Vec<u32> = (0..n as u32).collect();
+        for k in (1..n).rev() {
+            ids.swap(k, (rng.next_u64() % (k as u64 + 1)) as usize);
+        }
+        let mut s = ListStorage::new(&case);
+        let mut nl = NeighborList::new(NeighborBuffers {
+            cell_start: &mut s.cell_start,
+            cell_items: &mut s.items,
+            cell_of: &mut s.of,
+            list_start: &mut s.starts,
+            list: &mut s.list,
+            reference: &mut s.reference,
+            ids: &ids,
+        });
+        nl.build(&case.model, &classes, &case.pos[..])
+            .expect("build");
+        let (mut earlier, mut turned) = (0, 0);
+        for i in 0..n {
+            for &e in nl.neighbors(i) {
+                let j = partner(e);
+                let r = (case.radius[i], case.radius[j]);
+                if later && j > i {
+                    assert!(
+                        r.0 < r.1 && !reversed(e),
+                        "alpha {alpha}: {i} lists a later {j} of its own size"
+                    );
+                }
+                if reversed(e) {
+                    assert!(later && j < i && ids[j] < ids[i], "alpha {alpha}: {i}, {j}");
+                    turned += 1;
+                }
+                if alpha == 1.0 {
+                    if later {
+                        assert!(j < i, "one level: {i} lists a later {j}");
+                        assert_eq!(reversed(e), ids[j] < ids[i], "{i}, {j}");
+                    } else {
+                        assert!(ids[i] < ids[j], "one level: {i} lists {j}, its owner");
+                    }
+                }
+                earlier += usize::from(j < i);
+            }
+        }
+        if later {
+            assert!(turned > 0 && turned < earlier, "alpha {alpha}");
+        } else {
+            assert_eq!(turned, 0, "alpha {alpha}");
+        }
+        let mut contacts = vec![
+            polypack_core::Contact {
+                i: 0,
+                partner: polypack_core::ContactPartner::BottomWall,
+                overlap: Length::ZERO
+            };
+            64 * n
+        ];
+        let (mut pc, mut wc) = (vec![0u16; n], vec![0u8; n]);
+        let t = count_contacts(
+            &case.model,
+            &classes,
+            &case.pos[..],
+            Length::from_num(1e6),
+            &nl,
+            &mut pc,
+            &mut wc,
+            Some(&mut contacts),
+        )
+        .expect("census");
+        assert!(t.pairs > 0);
+        for c in &contacts[..t.pairs + t.bottom + t.top] {
+            if let polypack_core::ContactPartner::Particle(b) = c.partner {
+                let (a, b) = (c.i as usize, b as usize);
+                let (ra, rb) = (case.radius[a], case.radius[b]);
+                assert!(
+                    ra < rb || ids[a] < ids[b],
+                    "alpha {alpha}: contact ({a}, {b}) does not name its owner first"
+                );
+            }
+        }
+    }
+}

@@ -11,7 +11,7 @@
 //! in a small system, into the partner's and into the particle's own share, added once
 //! (integer sums: the order does not change them).
 
-use super::forces::{Particle, WallSums};
+use super::forces::{checked_negated_if, Particle, WallSums};
 use super::overflow;
 use crate::classes::ClassMap;
 use crate::error::Error;
@@ -72,7 +72,7 @@ fn prefetch_partners<P, V, const DAMPED: bool>(
 
 /// [`super::forces_range`] by blocks.
 #[allow(clippy::too_many_arguments)]
-pub(super) fn forces_blocked<C, P, V, S, const DAMPED: bool>(
+pub(super) fn forces_blocked<C, P, V, S, const DAMPED: bool, const LATER: bool>(
     model: &Model,
     classes: &C,
     pos: &P,
@@ -112,14 +112,14 @@ where
             // A list longer than a block: entry by entry.
             let mut p = Particle::<DAMPED>::new(classes, pos, vel, i);
             for &e in neighbors.neighbors(i) {
-                p.add_entry(model, classes, pos, vel, e, sums)?;
+                p.add_entry::<C, P, V, S, LATER>(model, classes, pos, vel, e, sums)?;
             }
             p.finish(model, wall, &mut walls, sums)?;
             i += 1;
             continue;
         }
         let entries = neighbors.span(first, i);
-        separations::<C, P, V, S, DAMPED>(
+        separations::<C, P, V, S, DAMPED, LATER>(
             model, classes, pos, vel, entries, touch, &mut block, sums,
         );
         classify::<DAMPED>(&model.lane_laws, &mut block, n, single, model.lanes);
@@ -136,7 +136,7 @@ where
                 p.finish_walls(model, wall, &mut walls, sums)?;
             }
         } else {
-            add_forces_by_particle::<C, P, V, S, DAMPED>(
+            add_forces_by_particle::<C, P, V, S, DAMPED, LATER>(
                 model,
                 classes,
                 pos,
@@ -183,7 +183,7 @@ fn fill_block(neighbors: &NeighborList<'_>, block: &mut Block, i: &mut usize, en
 /// loop keeps its pointers in registers rather than on the stack (FIRE iterations 1.09×).
 #[allow(clippy::too_many_arguments)]
 #[inline(never)]
-fn separations<C, P, V, S, const DAMPED: bool>(
+fn separations<C, P, V, S, const DAMPED: bool, const LATER: bool>(
     model: &Model,
     classes: &C,
     pos: &P,
@@ -200,30 +200,42 @@ fn separations<C, P, V, S, const DAMPED: bool>(
 {
     let single = model.n_classes == 1;
     for (k, &e) in entries.iter().enumerate().take(BLOCK) {
-        let owner = block.owner[k] as usize;
+        let i = block.owner[k] as usize;
         let j = image::partner(e);
-        let d = listed_separation(
-            &pos.at(owner),
-            &pos.at(j),
-            model.image_shift[image::code(e)],
-        );
+        // The slot holds the pair as its owner sees it: a reversed pair's particles swapped,
+        // with the shift from the partner's side.
+        let (owner, partner) = if LATER && image::reversed(e) {
+            (j, i)
+        } else {
+            (i, j)
+        };
+        let code = if LATER {
+            image::sided_code(e)
+        } else {
+            image::code(e)
+        };
+        let d = listed_separation(&pos.at(owner), &pos.at(partner), model.image_shift[code]);
         for axis in 0..3 {
             block.d[axis][k] = d[axis];
         }
         if DAMPED {
             // Loaded with the positions: the loads of a block's partners overlap.
             // |v| is below the speed limit, 2^61: the difference fits.
-            let (vi, vj) = (vel.at(owner), vel.at(j));
+            let (vi, vj) = (vel.at(owner), vel.at(partner));
             for axis in 0..3 {
                 block.v[axis][k] = vj[axis].to_bits() - vi[axis].to_bits();
             }
         }
-        block.j[k] = j as u32;
+        if LATER {
+            block.owner[k] = owner as u32;
+        }
+        block.j[k] = partner as u32;
         if touch {
             sums.touch(j);
         }
         if !single {
-            block.pair[k] = (classes.class_of(owner) * MAX_CLASSES + classes.class_of(j)) as u32;
+            block.pair[k] =
+                (classes.class_of(owner) * MAX_CLASSES + classes.class_of(partner)) as u32;
         }
     }
 }
@@ -328,7 +340,7 @@ impl OwnShare {
 /// entries that push or are the one-entry path's, in list order, then its walls.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn add_forces_by_particle<C, P, V, S, const DAMPED: bool>(
+fn add_forces_by_particle<C, P, V, S, const DAMPED: bool, const LATER: bool>(
     model: &Model,
     classes: &C,
     pos: &P,
@@ -363,19 +375,27 @@ where
             bits &= bits - 1;
             let k = start + t;
             if block.push >> k & 1 != 0 {
-                let j = block.j[k] as usize;
+                // The slot holds the pair as its owner sees it (`separations`): for a
+                // reversed pair the partner is the slot's owner, and the force on this
+                // particle.
+                let rev = LATER && block.owner[k] as usize != owner;
+                let (j, cj) = if rev {
+                    (
+                        block.owner[k] as usize,
+                        block.pair[k] as usize / MAX_CLASSES,
+                    )
+                } else {
+                    (block.j[k] as usize, block.pair[k] as usize % MAX_CLASSES)
+                };
                 if DAMPED {
-                    let cj = if single {
-                        0
-                    } else {
-                        block.pair[k] as usize % MAX_CLASSES
-                    };
+                    let cj = if single { 0 } else { cj };
                     p.add_damp(model, j, cj, sums)?;
                 }
                 let f = [block.f[0][k], block.f[1][k], block.f[2][k]];
+                let f = checked_negated_if(rev, f).ok_or(overflow("contact force", j))?;
                 p.add_force(j, f, sums)?;
             } else {
-                p.add_entry(model, classes, pos, vel, entries[t], sums)?;
+                p.add_entry::<C, P, V, S, LATER>(model, classes, pos, vel, entries[t], sums)?;
             }
         }
         p.finish(model, wall, walls, sums)?;
@@ -470,6 +490,60 @@ mod tests {
         };
         step(&model, &Uniform, &mut state, &mut ws)?;
         Ok((x, v))
+    }
+
+    /// A pair listed in the later particle's list, reversed, has its force computed from
+    /// its owner's side, to the bit, by every kernel: two spheres placed so that a component
+    /// of the force from the owner's side lies exactly halfway between two raw values, where
+    /// rounding to nearest from the other side (the separation negated) gives a value one
+    /// lower, step as when listed with their owner.
+    #[test]
+    fn a_reversed_pair_is_rounded_from_its_owners_side() {
+        use crate::model::PairListing;
+        let model = one_class_model(Ratio::ZERO);
+        let law = &model.pair_law[0][0];
+        // x · q ≡ 2^63 (mod 2^64), a tie of `round_product`, when their trailing zeros sum
+        // to 63 (odd times odd is odd): x = 2^39 and q with 24 trailing zeros.
+        let dx = 1i64 << 39;
+        let s2 = model.contact2[0][0];
+        let tie = (0..1_000_000u64).find_map(|k| {
+            // Overlaps of about 1e-3 of the contact distance and deeper, in the series.
+            let dz = (((s2 - (s2 >> 9)) - (dx as u128).pow(2)).isqrt() - k as u128) as i64;
+            let r2 = (dx as u128).pow(2) + (dz as u128).pow(2);
+            let q = law.series_q(r2)?;
+            (q.trailing_zeros() + dx.trailing_zeros() == 63).then_some((dz, q))
+        });
+        let (dz, q) = tie.expect("a tied pair within the search");
+        let owner_side = ((q as i128 * dx as i128 + (1 << 63)) >> 64) as i64;
+        let other_side = ((q as i128 * -(dx as i128) + (1 << 63)) >> 64) as i64;
+        assert_eq!(owner_side, -other_side + 1, "a tie");
+        let at = |x: i64, z: i64| {
+            let c = Length::from_num(5).to_bits();
+            [c + x, c, c + z].map(Length::from_bits)
+        };
+        let scene: Moved = (vec![at(0, 0), at(dx, dz)], vec![[Speed::ZERO; 3]; 2]);
+        let mut owner = model.clone();
+        owner.set_pair_listing(PairListing::Owner);
+        let want = one_step(&owner, ForceKernel::Entries, &scene).expect("steps");
+        assert_ne!(want.1[1][0], Speed::ZERO, "the pair pushes");
+        let mut later = model.clone();
+        later.set_pair_listing(PairListing::Later);
+        for kernel in [
+            ForceKernel::Entries,
+            ForceKernel::Blocks,
+            ForceKernel::Lanes,
+        ] {
+            assert_eq!(
+                one_step(&owner, kernel, &scene),
+                Ok(want.clone()),
+                "{kernel:?}"
+            );
+            assert_eq!(
+                one_step(&later, kernel, &scene),
+                Ok(want.clone()),
+                "{kernel:?}"
+            );
+        }
     }
 
     /// By blocks, on the lanes or not, a step is entry by entry's to the bit, and where it

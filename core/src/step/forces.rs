@@ -112,11 +112,16 @@ where
                 provided: n,
             });
         }
-        let kernel = match (model.blocked, model.damped()) {
-            (true, true) => blocked::forces_blocked::<C, P, V, S, true>,
-            (true, false) => blocked::forces_blocked::<C, P, V, S, false>,
-            (false, true) => forces_range::<C, P, V, S, true>,
-            (false, false) => forces_range::<C, P, V, S, false>,
+        // A list without reversed pairs takes the kernels that do not look for them.
+        let kernel = match (model.blocked, model.damped(), neighbors.state().later()) {
+            (true, true, true) => blocked::forces_blocked::<C, P, V, S, true, true>,
+            (true, true, false) => blocked::forces_blocked::<C, P, V, S, true, false>,
+            (true, false, true) => blocked::forces_blocked::<C, P, V, S, false, true>,
+            (true, false, false) => blocked::forces_blocked::<C, P, V, S, false, false>,
+            (false, true, true) => forces_range::<C, P, V, S, true, true>,
+            (false, true, false) => forces_range::<C, P, V, S, true, false>,
+            (false, false, true) => forces_range::<C, P, V, S, false, true>,
+            (false, false, false) => forces_range::<C, P, V, S, false, false>,
         };
         let (f, b) = kernel(
             model, classes, positions, velocities, wall, neighbors, range, sums,
@@ -129,9 +134,10 @@ where
     Ok((wall_f, wall_b))
 }
 
-/// The kernel of [`accumulate_forces`], monomorphised with and without the dashpot.
+/// The kernel of [`accumulate_forces`], monomorphised with and without the dashpot, and for
+/// lists with and without reversed pairs ([`NeighborList`]'s `LATER`).
 #[allow(clippy::too_many_arguments)]
-fn forces_range<C, P, V, S, const DAMPED: bool>(
+fn forces_range<C, P, V, S, const DAMPED: bool, const LATER: bool>(
     model: &Model,
     classes: &C,
     pos: &P,
@@ -151,7 +157,7 @@ where
     for i in range {
         let mut p = Particle::<DAMPED>::new(classes, pos, vel, i);
         for &e in neighbors.neighbors(i) {
-            p.add_entry(model, classes, pos, vel, e, sums)?;
+            p.add_entry::<C, P, V, S, LATER>(model, classes, pos, vel, e, sums)?;
         }
         p.finish(model, wall, &mut walls, sums)?;
     }
@@ -201,9 +207,10 @@ impl<const DAMPED: bool> Particle<DAMPED> {
         }
     }
 
-    /// Adds the force of list entry `e`, if its pair is in contact.
+    /// Adds the force of list entry `e`, if its pair is in contact; `LATER`: from a list
+    /// that may hold reversed pairs.
     #[inline(always)]
-    pub(crate) fn add_entry<C, P, V, S>(
+    pub(crate) fn add_entry<C, P, V, S, const LATER: bool>(
         &mut self,
         model: &Model,
         classes: &C,
@@ -220,29 +227,39 @@ impl<const DAMPED: bool> Particle<DAMPED> {
     {
         let j = image::partner(e);
         let cj = classes.class_of(j);
-        let d = listed_separation(&self.xi, &pos.at(j), model.image_shift[image::code(e)]);
+        let rev = LATER && image::reversed(e);
+        // A reversed pair's force is computed from the partner's side, its owner: the
+        // separation and velocity difference negated (exactly), the force on this particle.
+        let d = negated_if(
+            rev,
+            listed_separation(&self.xi, &pos.at(j), model.image_shift[image::code(e)]),
+        );
         let r2 = norm2(&d);
         let s2 = model.contact2[self.ci][cj];
         if r2 >= s2 {
             return Ok(());
         }
-        let law = &model.pair_law[self.ci][cj];
+        // Errors name the pair's owner first; its class comes first in the pair's law.
+        let (i, other, law) = if rev {
+            (j, self.i, &model.pair_law[cj][self.ci])
+        } else {
+            (self.i, j, &model.pair_law[self.ci][cj])
+        };
         // Past the series' range, the cold path; it refuses r < S/2, an overlap of more than
         // half the contact distance (within the range r is far above S/2).
         let q = match law.series_q(r2) {
             Some(q) => q,
             None => law.deep_q(r2).ok_or(Error::ExcessiveOverlap {
-                i: self.i,
-                with: Body::Particle(j),
+                i,
+                with: Body::Particle(other),
             })?,
         };
-        let i = self.i;
         let mut dashpot = 0;
         if DAMPED {
             // |v| <= speed limit < 2^61, so differences fit an i64 and each product is a
             // single 64x64 multiply.
             let vj = vel.at(j);
-            let dv: [i64; 3] = core::array::from_fn(|k| vj[k].to_bits() - self.vi[k]);
+            let dv = negated_if(rev, core::array::from_fn(|k| vj[k].to_bits() - self.vi[k]));
             let dot = contact_law::normal_speed(&dv, &d).ok_or(overflow("normal speed", i))?;
             dashpot = law.dashpot(dot, q).ok_or(overflow("dashpot force", i))?;
             if q as i128 <= dashpot {
@@ -255,7 +272,9 @@ impl<const DAMPED: bool> Particle<DAMPED> {
         } else {
             contact_law::undamped_force(q, &d)
         };
-        let fv = fv.ok_or(overflow("contact force", i))?;
+        let fv = fv
+            .and_then(|f| checked_negated_if(rev, f))
+            .ok_or(overflow("contact force", i))?;
         self.add_force(j, fv, sums)
     }
 
@@ -383,4 +402,25 @@ fn wall_push(
     i64::try_from(f)
         .map(Some)
         .map_err(|_| overflow("wall force", i))
+}
+
+/// `v`, negated when `negate`, for values far from `i64::MIN` (separations below 2^53,
+/// velocity differences below 2^62), whose negation is exact.
+#[inline(always)]
+pub(crate) fn negated_if(negate: bool, v: [i64; 3]) -> [i64; 3] {
+    let m = -i64::from(negate);
+    v.map(|x| x.wrapping_neg() & m | x & !m)
+}
+
+/// `v`, negated when `negate`, or `None` when a component negated leaves the range of an
+/// i64. Without a branch on `negate`, which is as likely as not from entry to entry.
+#[inline(always)]
+pub(crate) fn checked_negated_if(negate: bool, v: [i64; 3]) -> Option<[i64; 3]> {
+    let m = -i64::from(negate);
+    let mut bad = false;
+    let out = v.map(|x| {
+        bad |= negate & (x == i64::MIN);
+        x.wrapping_neg() & m | x & !m
+    });
+    (!bad).then_some(out)
 }

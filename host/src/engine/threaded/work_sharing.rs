@@ -17,10 +17,10 @@ pub const BLOCKS_PER_WORKER: usize = 32;
 /// Work per particle in units of list entries, besides its list entries (wall checks, loop).
 const PARTICLE_COST: u64 = 2;
 
-/// Splits particles into `parts` ranges of about equal force work. A pair is owned by one of
-/// its particles (the smaller, or the lower id), so list lengths vary from particle to particle
-/// and from place to place (small particles own their pairs with large ones): equal index
-/// ranges would not be equal work.
+/// Splits particles into `parts` ranges of about equal force work. A pair is listed with one
+/// of its particles (the smaller, or within a size the one stored later), so list lengths
+/// vary from particle to particle and from place to place (small particles list their pairs
+/// with large ones): equal index ranges would not be equal work.
 pub fn force_ranges(offsets: &[u32], n: usize, parts: usize) -> Vec<Range<usize>> {
     let cost = |i: usize| u64::from(offsets[i]) + PARTICLE_COST * i as u64;
     let total = cost(n);
