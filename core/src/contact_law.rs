@@ -275,51 +275,72 @@ pub(crate) fn normal_speed(dv: &[i64; 3], d: &[i64; 3]) -> Option<i64> {
 }
 
 /// The force vector on `j` from `i` of a contact of overlap `q` whose dashpot term is
-/// `dashpot` (0 without one): [`force_vector`] of `G = q − dashpot`.
+/// `dashpot` (0 without one): [`force_vector`] of `G = q − dashpot`. With `reversed`, as
+/// the pair's owner `j` computes it from its own side, `−G · (−d)` ([`force_vector_from`]).
 #[inline(always)]
-pub(crate) fn contact_force(q: u64, dashpot: i128, d: &[i64; 3]) -> Option<[i64; 3]> {
+pub(crate) fn contact_force(
+    q: u64,
+    dashpot: i128,
+    d: &[i64; 3],
+    reversed: bool,
+) -> Option<[i64; 3]> {
     let g = q as i128 - dashpot;
     if (0..1i128 << 63).contains(&g) {
         // G as an i64 from its operands' low words (exact, G fits): from `g as i64` LLVM
         // folds back into the i128 and makes each product a 128-bit multiply of three.
         let g = (q as i64).wrapping_sub(dashpot as i64);
-        return Some(d.map(|dk| round_product(g, dk)));
+        return Some(d.map(|dk| round_product(g, dk, reversed)));
     }
-    force_vector(g, d)
+    force_vector_from(g, d, reversed)
 }
 
 /// [`contact_force`] without a dashpot: the force vector of `G = q`.
 #[inline(always)]
-pub(crate) fn undamped_force(q: u64, d: &[i64; 3]) -> Option<[i64; 3]> {
+pub(crate) fn undamped_force(q: u64, d: &[i64; 3], reversed: bool) -> Option<[i64; 3]> {
     if q < 1 << 63 {
         // `black_box` hides that `q` is not negative, which makes LLVM multiply it unsigned
         // (two instructions more per component).
         let g = core::hint::black_box(q as i64);
-        return Some(d.map(|dk| round_product(g, dk)));
+        return Some(d.map(|dk| round_product(g, dk, reversed)));
     }
-    force_vector(q as i128, d)
+    force_vector_from(q as i128, d, reversed)
 }
 
-/// `g · dk / 2^64`, rounded to nearest (half up): a force component.
+/// `g · dk / 2^64`, rounded to nearest, half up: a force component; with `reversed`, half
+/// down, which is `−round(g · (−dk))`, the component as the other side of the pair rounds it
+/// (`−⌊(−p + 2^63) / 2^64⌋ = ⌊(p + 2^63 − 1) / 2^64⌋`), without a branch.
 #[inline(always)]
-fn round_product(g: i64, dk: i64) -> i64 {
-    ((g as i128 * dk as i128 + (1i128 << (FORCE_SHIFT - 1))) >> FORCE_SHIFT) as i64
+fn round_product(g: i64, dk: i64, reversed: bool) -> i64 {
+    let half = (1i128 << (FORCE_SHIFT - 1)) - i128::from(reversed);
+    ((g as i128 * dk as i128 + half) >> FORCE_SHIFT) as i64
 }
 
 /// The force vector on `j` from `i`, `G · d` (raw Force, rounded to nearest), or `None`
 /// when a component leaves the range of an i64.
 #[inline(always)]
 pub(crate) fn force_vector(g: i128, d: &[i64; 3]) -> Option<[i64; 3]> {
+    force_vector_from(g, d, false)
+}
+
+/// [`force_vector`], or with `reversed` the same force as the other side of the pair
+/// computes it, `−G · (−d)`: its components rounded half down.
+#[inline(always)]
+pub(crate) fn force_vector_from(g: i128, d: &[i64; 3], reversed: bool) -> Option<[i64; 3]> {
     // 0 ≤ G < 2^63 (a force per separation below k/2) and |d_k| < 2^53: one imul each, and
     // the rounded high word fits.
     if (0..1i128 << 63).contains(&g) {
         let g = g as i64;
-        return Some(d.map(|dk| round_product(g, dk)));
+        return Some(d.map(|dk| round_product(g, dk, reversed)));
     }
     let mut f = [0i64; 3];
     for k in 0..3 {
         let p = g.checked_mul(d[k] as i128)?;
-        f[k] = i64::try_from(shr_round(p, FORCE_SHIFT)).ok()?;
+        let rounded = if reversed {
+            shr_round(p.checked_neg()?, FORCE_SHIFT).checked_neg()?
+        } else {
+            shr_round(p, FORCE_SHIFT)
+        };
+        f[k] = i64::try_from(rounded).ok()?;
     }
     Some(f)
 }
@@ -534,15 +555,39 @@ mod tests {
             -(1 << 64),
             i64::MIN as i128,
         ];
+        // Reversed, the force is the other side's, `−G · (−d)`, rounded there.
+        let minus_d = d.map(|x| -x);
         for &q in &qs {
             for &dash in &dashpots {
                 let want = force_vector(q as i128 - dash, &d);
-                assert_eq!(contact_force(q, dash, &d), want, "q {q} dashpot {dash}");
+                let other = force_vector(q as i128 - dash, &minus_d).and_then(|f| {
+                    Some([
+                        f[0].checked_neg()?,
+                        f[1].checked_neg()?,
+                        f[2].checked_neg()?,
+                    ])
+                });
+                assert_eq!(
+                    contact_force(q, dash, &d, false),
+                    want,
+                    "q {q} dashpot {dash}"
+                );
+                assert_eq!(
+                    contact_force(q, dash, &d, true),
+                    other,
+                    "q {q} dashpot {dash}"
+                );
                 if dash == 0 {
-                    assert_eq!(undamped_force(q, &d), want, "q {q}");
+                    assert_eq!(undamped_force(q, &d, false), want, "q {q}");
+                    assert_eq!(undamped_force(q, &d, true), other, "q {q}");
                 }
             }
         }
+        // Where `G · d_k` is an odd multiple of 2^63, the two sides round one apart.
+        let (g, dk) = (1i128 << 24, 3i64 << 39);
+        let up = force_vector(g, &[dk, 0, 0]).map(|f| f[0]);
+        let down = force_vector_from(g, &[dk, 0, 0], true).map(|f| f[0]);
+        assert_eq!((up, down), (Some(2), Some(1)));
         let mut next = crate::test_rng::xorshift(0x2545_f491_4f6c_dd1d);
         for _ in 0..2000 {
             let x = (next() as u128) << 64 | next() as u128;

@@ -227,13 +227,12 @@ impl<const DAMPED: bool> Particle<DAMPED> {
     {
         let j = image::partner(e);
         let cj = classes.class_of(j);
+        // A reversed pair's force is computed as its owner, the partner, computes it from
+        // its own side: `r²` and `v·d` are the same from either side, and the force on `j`
+        // is the force on this particle negated, rounded from that side
+        // (`contact_law::contact_force`).
         let rev = LATER && image::reversed(e);
-        // A reversed pair's force is computed from the partner's side, its owner: the
-        // separation and velocity difference negated (exactly), the force on this particle.
-        let d = negated_if(
-            rev,
-            listed_separation(&self.xi, &pos.at(j), model.image_shift[image::code(e)]),
-        );
+        let d = listed_separation(&self.xi, &pos.at(j), model.image_shift[image::code(e)]);
         let r2 = norm2(&d);
         let s2 = model.contact2[self.ci][cj];
         if r2 >= s2 {
@@ -259,7 +258,7 @@ impl<const DAMPED: bool> Particle<DAMPED> {
             // |v| <= speed limit < 2^61, so differences fit an i64 and each product is a
             // single 64x64 multiply.
             let vj = vel.at(j);
-            let dv = negated_if(rev, core::array::from_fn(|k| vj[k].to_bits() - self.vi[k]));
+            let dv: [i64; 3] = core::array::from_fn(|k| vj[k].to_bits() - self.vi[k]);
             let dot = contact_law::normal_speed(&dv, &d).ok_or(overflow("normal speed", i))?;
             dashpot = law.dashpot(dot, q).ok_or(overflow("dashpot force", i))?;
             if q as i128 <= dashpot {
@@ -268,13 +267,11 @@ impl<const DAMPED: bool> Particle<DAMPED> {
             self.add_damp(model, j, cj, sums)?;
         }
         let fv = if DAMPED {
-            contact_law::contact_force(q, dashpot, &d)
+            contact_law::contact_force(q, dashpot, &d, rev)
         } else {
-            contact_law::undamped_force(q, &d)
+            contact_law::undamped_force(q, &d, rev)
         };
-        let fv = fv
-            .and_then(|f| checked_negated_if(rev, f))
-            .ok_or(overflow("contact force", i))?;
+        let fv = fv.ok_or(overflow("contact force", i))?;
         self.add_force(j, fv, sums)
     }
 
@@ -402,14 +399,6 @@ fn wall_push(
     i64::try_from(f)
         .map(Some)
         .map_err(|_| overflow("wall force", i))
-}
-
-/// `v`, negated when `negate`, for values far from `i64::MIN` (separations below 2^53,
-/// velocity differences below 2^62), whose negation is exact.
-#[inline(always)]
-pub(crate) fn negated_if(negate: bool, v: [i64; 3]) -> [i64; 3] {
-    let m = -i64::from(negate);
-    v.map(|x| x.wrapping_neg() & m | x & !m)
 }
 
 /// `v`, negated when `negate`, or `None` when a component negated leaves the range of an
