@@ -10,59 +10,39 @@
 //! machine's slow stretches fall on both alike. Prints the median particle-steps per second
 //! of each, their ratio, and checks that the two states end bit-identical.
 
-use polypack_core::{Fire, ForceKernel, WallPower};
-use polypack_host::setup::packing::tile;
+mod common;
+
+use common::{number, Options, Stepped};
+use polypack_core::ForceKernel;
 use polypack_host::sweep::load_packing;
 use std::time::Instant;
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = || "usage: force_kernels DIR TILE ROUNDS STEPS [fire] [threads=T]".to_string();
+    let usage = "usage: force_kernels DIR TILE ROUNDS STEPS [fire] [threads=T]";
     let [dir, k, rounds, steps, options @ ..] = args.as_slice() else {
-        return Err(usage());
+        return Err(usage.into());
     };
-    let parse = |s: &str| s.parse::<usize>().map_err(|e| format!("{s}: {e}"));
-    let (k, rounds, steps) = (parse(k)?, parse(rounds)?, parse(steps)? as u64);
-    let (mut fire, mut threads) = (false, 1);
-    for o in options {
-        match o.strip_prefix("threads=") {
-            Some(t) => threads = parse(t)?,
-            None if o == "fire" => fire = true,
-            None => return Err(usage()),
-        }
-    }
+    let (k, rounds, steps) = (number(k)?, number(rounds)?, number(steps)? as u64);
+    let options = Options::parse(options, usage)?;
     let (_, p) = load_packing(std::path::Path::new(dir)).map_err(|e| e.to_string())?;
-    let err = |e: polypack_core::Error| e.to_string();
     let mut copies = Vec::new();
     let mut kernels = Vec::new();
     for want in [ForceKernel::Entries, ForceKernel::Lanes] {
-        let mut t = tile(&p, k).map_err(err)?;
-        t.sim.set_threads(threads);
-        let fm = if fire {
-            Some(
-                t.start_relaxation(1e-4, 10.0, &[], WallPower::Own)
-                    .map_err(err)?,
-            )
-        } else {
-            None
-        };
-        kernels.push(t.sim.model.set_force_kernel(want));
-        copies.push((t, fm, Fire::default()));
+        let mut t = Stepped::new(&p, k, &options)?;
+        kernels.push(t.packing.sim.model.set_force_kernel(want));
+        copies.push(t);
     }
     let mut rates = vec![Vec::new(); copies.len()];
     for _ in 0..rounds {
-        for (c, (t, fm, state)) in copies.iter_mut().enumerate() {
+        for (c, t) in copies.iter_mut().enumerate() {
             let start = Instant::now();
-            match fm {
-                Some(fm) => t.sim.relax(fm, state, steps, false).map(|_| ()),
-                None => t.sim.run(steps).map(|_| ()),
-            }
-            .map_err(|e| e.to_string())?;
-            rates[c].push((t.sim.len() as u64 * steps) as f64 / start.elapsed().as_secs_f64());
+            t.step(steps)?;
+            rates[c].push((t.len() * steps) as f64 / start.elapsed().as_secs_f64());
         }
     }
     let hash = |c: usize| {
-        let s = &copies[c].0.sim;
+        let s = &copies[c].packing.sim;
         polypack_core::hash::state_hash(&s.positions, &s.velocities, &s.wall)
     };
     if hash(0) != hash(1) {
@@ -79,8 +59,8 @@ fn main() -> Result<(), String> {
     let m: Vec<f64> = rates.iter_mut().map(median).collect();
     println!(
         "{} spheres, {rounds} rounds of {steps} {}: {:?} {:.3e}, {:?} {:.3e} particle-steps/s (medians): {:.2}x; same state {:016x}",
-        copies[0].0.sim.len(),
-        if fire { "FIRE iterations" } else { "steps" },
+        copies[0].len(),
+        if options.fire { "FIRE iterations" } else { "steps" },
         kernels[0],
         m[0],
         kernels[1],

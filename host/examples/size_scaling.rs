@@ -12,8 +12,9 @@
 //! by tile. Prints each round's rates and the median ratio of the large system's cost per
 //! particle-step to the small one's.
 
-use polypack_core::{Fire, WallPower};
-use polypack_host::setup::packing::tile;
+mod common;
+
+use common::{number, Options, Stepped};
 use polypack_host::sweep::load_packing;
 use std::time::Instant;
 
@@ -24,49 +25,30 @@ const STEPS: u64 = 40;
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = || "usage: size_scaling DIR SMALL LARGE ROUNDS [fire] [threads=T]".to_string();
+    let usage = "usage: size_scaling DIR SMALL LARGE ROUNDS [fire] [threads=T]";
     let [dir, small, large, rounds, options @ ..] = args.as_slice() else {
-        return Err(usage());
+        return Err(usage.into());
     };
-    let parse = |s: &str| s.parse::<usize>().map_err(|e| format!("{s}: {e}"));
-    let (small, large, rounds) = (parse(small)?, parse(large)?, parse(rounds)?);
-    let (mut fire, mut threads) = (false, 1);
-    for o in options {
-        match o.strip_prefix("threads=") {
-            Some(t) => threads = parse(t)?,
-            None if o == "fire" => fire = true,
-            None => return Err(usage()),
-        }
-    }
+    let (small, large, rounds) = (number(small)?, number(large)?, number(rounds)?);
+    let options = Options::parse(options, usage)?;
     let (_, p) = load_packing(std::path::Path::new(dir)).map_err(|e| e.to_string())?;
-    let err = |e: polypack_core::Error| e.to_string();
-    let mut systems = Vec::new();
-    for k in [small, large] {
-        let mut t = tile(&p, k).map_err(err)?;
-        t.sim.set_threads(threads);
-        let fm = if fire {
-            Some(
-                t.start_relaxation(1e-4, 10.0, &[], WallPower::Own)
-                    .map_err(err)?,
-            )
-        } else {
-            None
-        };
-        systems.push((t, fm, Fire::default()));
-    }
-    let n: Vec<u64> = systems.iter().map(|(t, ..)| t.sim.len() as u64).collect();
+    let mut systems = [
+        Stepped::new(&p, small, &options)?,
+        Stepped::new(&p, large, &options)?,
+    ];
+    let n = [systems[0].len(), systems[1].len()];
     let calls = [n[1].div_ceil(n[0]), 1];
     // One call first: the lists are built and the buffers sized before the timed rounds.
-    for (t, fm, state) in &mut systems {
-        step(t, fm, state, 1)?;
+    for s in &mut systems {
+        s.step(1)?;
     }
     let mut ratios = Vec::new();
     for r in 0..rounds {
         let mut rates = [0.0; 2];
-        for (s, (t, fm, state)) in systems.iter_mut().enumerate() {
+        for (s, system) in systems.iter_mut().enumerate() {
             let start = Instant::now();
             for _ in 0..calls[s] {
-                step(t, fm, state, STEPS)?;
+                system.step(STEPS)?;
             }
             rates[s] = (n[s] * STEPS * calls[s]) as f64 / start.elapsed().as_secs_f64();
         }
@@ -87,18 +69,4 @@ fn main() -> Result<(), String> {
         ratios.last().copied().unwrap_or(f64::NAN)
     );
     Ok(())
-}
-
-/// `steps` dynamic steps, or FIRE iterations when the system has a relaxation model.
-fn step(
-    t: &mut polypack_host::setup::packing::Packing,
-    fm: &Option<polypack_core::FireModel>,
-    state: &mut Fire,
-    steps: u64,
-) -> Result<(), String> {
-    match fm {
-        Some(fm) => t.sim.relax(fm, state, steps, false).map(|_| ()),
-        None => t.sim.run(steps).map(|_| ()),
-    }
-    .map_err(|e| e.to_string())
 }

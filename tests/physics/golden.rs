@@ -224,6 +224,16 @@ fn finish(
     )
 }
 
+/// Fails, naming `what` and the first particle that differs, unless `text` is the golden
+/// file's `body`.
+fn assert_golden(body: &str, text: &str, hash: u64, what: &str) {
+    let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
+    assert!(
+        first.is_none(),
+        "{what} differs at particle {first:?} (hash {hash:016x})"
+    );
+}
+
 fn path(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/golden")
@@ -284,11 +294,11 @@ fn golden_scenes_are_the_same_bits_on_any_number_of_threads() {
                 threads,
                 Kernel::default(),
             );
-            let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
-            assert!(
-                first.is_none(),
-                "{} on {threads} threads differs at particle {first:?} (hash {hash:016x})",
-                g.name
+            assert_golden(
+                body,
+                &text,
+                hash,
+                &format!("{} on {threads} threads", g.name),
             );
         }
     }
@@ -312,12 +322,7 @@ fn golden_scenes_are_the_same_bits_with_every_force_kernel() {
                 listing: None,
             };
             let (text, hash, _, _) = replay_with(g, kernel);
-            let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
-            assert!(
-                first.is_none(),
-                "{} with {kernel:?} differs at particle {first:?} (hash {hash:016x})",
-                g.name
-            );
+            assert_golden(body, &text, hash, &format!("{} with {kernel:?}", g.name));
         }
     }
 }
@@ -340,11 +345,11 @@ fn golden_scenes_are_the_same_bits_with_either_pair_listing() {
                 listing: Some(PairListing::Later),
             };
             let (text, hash, _, _) = replay_with(g, kernel);
-            let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
-            assert!(
-                first.is_none(),
-                "{} listed later with {force:?} differs at particle {first:?} (hash {hash:016x})",
-                g.name
+            assert_golden(
+                body,
+                &text,
+                hash,
+                &format!("{} listed later with {force:?}", g.name),
             );
         }
         let later = Kernel {
@@ -353,11 +358,11 @@ fn golden_scenes_are_the_same_bits_with_either_pair_listing() {
         };
         let tail = stepped_to_tail(g, THREADED_TAIL, later);
         let (text, hash, _, _) = finish(tail, g, THREADED_TAIL, 2, later);
-        let first = body.lines().zip(text.lines()).position(|(a, b)| a != b);
-        assert!(
-            first.is_none(),
-            "{} listed later on 2 threads differs at particle {first:?} (hash {hash:016x})",
-            g.name
+        assert_golden(
+            body,
+            &text,
+            hash,
+            &format!("{} listed later on 2 threads", g.name),
         );
     }
 }

@@ -98,6 +98,38 @@ fn random_case(alpha: f64, n: usize, seed: u64, skin: f64) -> Case {
     }
 }
 
+/// The census of `case` at `pos` by the list `nl`: its contacts (with the walls far away)
+/// and each particle's pair count.
+fn census(
+    case: &Case,
+    nl: &NeighborList<'_>,
+    pos: &[[Length; 3]],
+) -> (Vec<polypack_core::Contact>, Vec<u16>) {
+    let n = case.pos.len();
+    let mut contacts = vec![
+        polypack_core::Contact {
+            i: 0,
+            partner: polypack_core::ContactPartner::BottomWall,
+            overlap: Length::ZERO
+        };
+        64 * n
+    ];
+    let (mut pc, mut wc) = (vec![0u16; n], vec![0u8; n]);
+    let t = count_contacts(
+        &case.model,
+        &PerParticle(&case.classes),
+        pos,
+        Length::from_num(1e6),
+        nl,
+        &mut pc,
+        &mut wc,
+        Some(&mut contacts),
+    )
+    .expect("census");
+    contacts.truncate(t.pairs + t.bottom + t.top);
+    (contacts, pc)
+}
+
 /// The contacts the list built at `list_pos` finds at `query_pos` (moved from `list_pos`
 /// without wrapping); with `wrap`, after [`NeighborList::wrap_into_box`] has wrapped the
 /// moved positions back into the box (it must keep the list valid).
@@ -138,27 +170,7 @@ fn listed(
             "a wrapped position is outside the box"
         );
     }
-    let query_pos = &query_pos[..];
-    let mut contacts = vec![
-        polypack_core::Contact {
-            i: 0,
-            partner: polypack_core::ContactPartner::BottomWall,
-            overlap: Length::ZERO
-        };
-        64 * n
-    ];
-    let (mut pc, mut wc) = (vec![0u16; n], vec![0u8; n]);
-    count_contacts(
-        &case.model,
-        &classes,
-        query_pos,
-        Length::from_num(1e6),
-        &nl,
-        &mut pc,
-        &mut wc,
-        Some(&mut contacts),
-    )
-    .expect("census");
+    let (contacts, pc) = census(case, &nl, &query_pos[..]);
     let mut out: Vec<(usize, usize)> = contacts
         .iter()
         .filter_map(|c| match c.partner {
@@ -412,28 +424,9 @@ fn a_pair_is_listed_with_the_later_particle_and_marked_with_its_owner() {
         } else {
             assert_eq!(turned, 0, "alpha {alpha}");
         }
-        let mut contacts = vec![
-            polypack_core::Contact {
-                i: 0,
-                partner: polypack_core::ContactPartner::BottomWall,
-                overlap: Length::ZERO
-            };
-            64 * n
-        ];
-        let (mut pc, mut wc) = (vec![0u16; n], vec![0u8; n]);
-        let t = count_contacts(
-            &case.model,
-            &classes,
-            &case.pos[..],
-            Length::from_num(1e6),
-            &nl,
-            &mut pc,
-            &mut wc,
-            Some(&mut contacts),
-        )
-        .expect("census");
-        assert!(t.pairs > 0);
-        for c in &contacts[..t.pairs + t.bottom + t.top] {
+        let (contacts, _) = census(&case, &nl, &case.pos[..]);
+        assert!(!contacts.is_empty());
+        for c in &contacts {
             if let polypack_core::ContactPartner::Particle(b) = c.partner {
                 let (a, b) = (c.i as usize, b as usize);
                 let (ra, rb) = (case.radius[a], case.radius[b]);
