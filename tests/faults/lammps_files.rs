@@ -49,7 +49,7 @@ fn bad_lammps_files_are_refused_naming_the_line() {
         (atom_field(&good, 4, "inf"), "line 12: `inf` is not a finite number"),
         (good.replace("zlo zhi\n", "zlo zhi\n0 0 0 xy xz yz\n"), "line 9: a triclinic box (xy xz yz) cannot be represented"),
         (good.replace("30 atoms", "31 atoms"), "the header says 31 atoms, the Atoms section has 30"),
-        (good.replace("30 atoms", "99999999999999 atoms"), "line 3: 99999999999999 atoms: at most 2147483648 particles"),
+        (good.replace("30 atoms", "99999999999999 atoms"), "line 3: 99999999999999 atoms: at most 134217728 particles"),
         (good.replace("30 atoms", "many atoms"), "line 3: `many` is not an atom count"),
         (good.replace("Atoms # sphere", "Atoms # atomic"), "only atom_style sphere is read"),
         (good.replace(" xlo xhi", " xlo_ xhi_"), "no `xlo xhi` line"),

@@ -6,8 +6,8 @@ use crate::error::InputError;
 /// Most threads a command takes: beyond this a thread pool only costs memory and start-up.
 pub const MAX_THREADS: usize = 256;
 
-/// Most particles of one packing: the core indexes particles and list entries with `u32`.
-pub const MAX_PARTICLES: usize = 1 << 31;
+/// Most particles of one packing: as many as the core's neighbour-list entries can index.
+pub const MAX_PARTICLES: usize = polypack_core::image::MAX_PARTICLES;
 
 /// Bytes one particle of a running packing needs at most (state, force sums, cells, the
 /// neighbour list, which grows with density; measured ~155 on one thread and ~335 on two):
@@ -70,7 +70,7 @@ mod tests {
         assert!(validate_threads(usize::MAX).is_err());
         assert!(validate_threads(2).is_ok());
         let e = check_memory(usize::MAX, 1, 1).expect_err("too many").0;
-        assert!(e.contains("at most 2147483648"), "{e}");
+        assert!(e.contains("at most 134217728"), "{e}");
         assert!(check_memory(1000, 2, 2).is_ok());
         if available_memory().is_some() {
             let e = check_memory(MAX_PARTICLES, 64, 256).expect_err("too big").0;
