@@ -11,7 +11,7 @@
 //! in a small system, into the partner's and into the particle's own share, added once
 //! (integer sums: the order does not change them).
 
-use super::forces::{checked_negated_if, Particle, WallSums};
+use super::forces::{Particle, WallSums};
 use super::overflow;
 use crate::classes::ClassMap;
 use crate::error::Error;
@@ -402,6 +402,19 @@ where
         start += len;
     }
     Ok(())
+}
+
+/// `v`, negated when `negate`, or `None` when a component negated leaves the range of an
+/// i64. Without a branch on `negate`, which is as likely as not from entry to entry.
+#[inline(always)]
+fn checked_negated_if(negate: bool, v: [i64; 3]) -> Option<[i64; 3]> {
+    let m = -i64::from(negate);
+    let mut bad = false;
+    let out = v.map(|x| {
+        bad |= negate & (x == i64::MIN);
+        x.wrapping_neg() & m | x & !m
+    });
+    (!bad).then_some(out)
 }
 
 #[cfg(test)]

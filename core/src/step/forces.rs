@@ -400,16 +400,3 @@ fn wall_push(
         .map(Some)
         .map_err(|_| overflow("wall force", i))
 }
-
-/// `v`, negated when `negate`, or `None` when a component negated leaves the range of an
-/// i64. Without a branch on `negate`, which is as likely as not from entry to entry.
-#[inline(always)]
-pub(crate) fn checked_negated_if(negate: bool, v: [i64; 3]) -> Option<[i64; 3]> {
-    let m = -i64::from(negate);
-    let mut bad = false;
-    let out = v.map(|x| {
-        bad |= negate & (x == i64::MIN);
-        x.wrapping_neg() & m | x & !m
-    });
-    (!bad).then_some(out)
-}
