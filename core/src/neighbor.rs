@@ -32,7 +32,7 @@ use crate::vectors::{Vectors, VectorsMut};
 
 /// Particles from which a pair within a level is listed with the particle stored later
 /// by default ([`PairListing::BySize`]; see the module's documentation): FIRE iterations at
-/// 147,000 spheres ran 1.27× faster so, at 972,000 1.11×; at 27,000, whose state the
+/// 147,000 spheres ran 1.41× faster so, at 972,000 1.11×; at 27,000, whose state the
 /// last-level cache holds, 0.96–0.99×, and at 3000 0.90× (the forces' pass there sums each
 /// particle's share while its entries last, and reversed pairs break those runs;
 /// `docs/performance.md`).
