@@ -39,7 +39,9 @@ const OWN_SUMS_BELOW: usize = 1 << 14;
 /// velocities) of the partners of the particles up to [`AHEAD`] places on: from about here a
 /// system's state no longer fits the last-level cache, and a partner's first load, the
 /// kernel's largest stall, goes to memory. Below it the hints cost more than they save
-/// (at 125,000 particles 0.87× the rate; `docs/performance.md`).
+/// (at 125,000 particles 0.87× the rate; `docs/performance.md`). Nor are they issued for
+/// the later particle's lists of a one-level model, whose partners all come before their
+/// particle (at 972,000 spheres 1.29× for FIRE iterations, 1.11× for dynamic steps).
 const PREFETCH_FROM: usize = 1 << 18;
 
 /// How far ahead of a block's first particle the partners are prefetched: with about 13
@@ -92,7 +94,10 @@ where
     let mut block = Block::default();
     let single = model.n_classes == 1;
     let touch = pos.count() >= TOUCH_FROM;
-    let far = pos.count() >= PREFETCH_FROM;
+    // With one size level and the later particle's lists every partner is stored before its
+    // particle, mostly a few places before: its lines are still in the cache, and walking the
+    // lists once more for the hints is the cost left (a seventh of a FIRE iteration).
+    let far = !(LATER && model.n_levels == 1) && pos.count() >= PREFETCH_FROM;
     let own_sums = pos.count() < OWN_SUMS_BELOW;
     // Particles below this have had their partners prefetched.
     let mut hinted = range.start;
