@@ -24,7 +24,7 @@ build() {
   if [[ ! -x $dir/profile_step ]]; then
     rm -rf "$dir/src"
     mkdir -p "$dir"
-    git worktree add -f --detach "$dir/src" "$commit" >/dev/null
+    git worktree add -q -f --detach "$dir/src" "$commit" >/dev/null
     (cd "$dir/src" && CARGO_TARGET_DIR="$PWD/../target" \
       cargo build --release -q -p polypack-host --example profile_step)
     cp "$dir/target/release/examples/profile_step" "$dir/profile_step"
