@@ -27,6 +27,7 @@ use crate::vectors::Vectors;
 /// Particles from which the first pass also prefetches each partner's sums, ahead of the
 /// forces' pass that adds to them: in a system this large a partner's sums are mostly out
 /// of the cache; in a smaller one the hints gain nothing measurable (`docs/performance.md`).
+/// Not for the later particle's lists of a one-level model, as [`PREFETCH_FROM`]'s hints.
 const TOUCH_FROM: usize = 1 << 16;
 
 /// Particles below which the forces' pass sums each particle's own share of its contacts
@@ -93,11 +94,12 @@ where
     let mut walls = WallSums::default();
     let mut block = Block::default();
     let single = model.n_classes == 1;
-    let touch = pos.count() >= TOUCH_FROM;
     // With one size level and the later particle's lists every partner is stored before its
     // particle, mostly a few places before: its lines are still in the cache, and walking the
     // lists once more for the hints is the cost left (a seventh of a FIRE iteration).
-    let far = !(LATER && model.n_levels == 1) && pos.count() >= PREFETCH_FROM;
+    let partners_behind = LATER && model.n_levels == 1;
+    let touch = !partners_behind && pos.count() >= TOUCH_FROM;
+    let far = !partners_behind && pos.count() >= PREFETCH_FROM;
     let own_sums = pos.count() < OWN_SUMS_BELOW;
     // Particles below this have had their partners prefetched.
     let mut hinted = range.start;
