@@ -29,6 +29,7 @@ build() {
       cargo build --release -q -p polypack-host --example profile_step)
     cp "$dir/target/release/examples/profile_step" "$dir/profile_step"
     git worktree remove --force "$dir/src"
+    rm -rf "$dir/target"
   fi
   echo "$dir/profile_step"
 }
