@@ -8,8 +8,9 @@
 //! particle-steps for each (the large system one call, the small one as many calls of as
 //! many steps as make the same work), so that the machine's slow stretches fall on both
 //! alike.
-//! The tiles are copies of one periodic packing, so both systems take the same steps tile
-//! by tile. Prints each round's rates and the median ratio of the large system's cost per
+//! The tiles are copies of one periodic packing, so both systems start from the same state
+//! tile by tile; the small one then makes as many times more steps as it has fewer
+//! particles. Prints each round's rates and the median ratio of the large system's cost per
 //! particle-step to the small one's.
 
 mod common;
@@ -38,9 +39,11 @@ fn main() -> Result<(), String> {
     ];
     let n = [systems[0].len(), systems[1].len()];
     let calls = [n[1].div_ceil(n[0]), 1];
-    // One call first: the lists are built and the buffers sized before the timed rounds.
+    // One call first: the lists are built and the buffers sized before the timed rounds, and
+    // a FIRE start from a packing at rest (its first 32 iterations take the scalar mixing
+    // kick: `docs/performance.md`) is behind both systems.
     for s in &mut systems {
-        s.step(1)?;
+        s.step(STEPS)?;
     }
     let mut ratios = Vec::new();
     for r in 0..rounds {
