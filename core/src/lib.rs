@@ -102,7 +102,6 @@ pub use classes::{ClassMap, PerParticle, Uniform};
 pub use contacts::{count_contacts, Contact, ContactPartner, ContactTotals};
 pub use error::{Body, Error};
 pub use fire::{Fire, FireModel, FireReport, FireSpec, FireSums, WallPower};
-pub use lanes::prefetch;
 pub use model::{ForceKernel, Model, ModelSpec, PairListing, MAX_CLASSES};
 pub use neighbor::{wrap_positions, ListState, NeighborBuffers, NeighborList};
 pub use state::{State, TopWall};

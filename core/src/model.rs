@@ -66,9 +66,9 @@ pub enum ForceKernel {
     Lanes,
 }
 
-/// Which list holds a pair of particles of one size level ([`Model::set_pair_listing`]);
-/// every way gives the same bits (a pair's force is computed from its owner's side, the
-/// particle of lower id, whichever list holds it).
+/// Which list holds a pair of particles ([`Model::set_pair_listing`]); every way gives the
+/// same bits (a pair's force is computed from its owner's side, the particle of the smaller
+/// size level or, within a level, of lower id, whichever list holds it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PairListing {
     /// [`PairListing::Later`] from [`crate::neighbor::LATER_FROM`] particles on,

@@ -10,14 +10,14 @@
 //! to where particles are stored, lets the caller store them in any order (a spatial one, for
 //! the cache) and get the same bits.
 //!
-//! A pair is listed once: across levels in the smaller particle's list; within a level in
-//! its owner's list, or (from [`LATER_FROM`] particles on, by default: [`PairListing`]) in
-//! the list of the one stored later, marked [`crate::image::reversed`] when the other owns
-//! it. So in a large system a partner within a level is stored before the particle whose
-//! list holds it, and the force loop, going through the particles in storage order, finds
-//! the partner's position and sums where it has just left them, in the cache: with the
-//! partner stored after, the loop's first touch of it went to the last-level cache or to
-//! memory.
+//! A pair is listed once: in its owner's list, or (from [`LATER_FROM`] particles on, by
+//! default: [`PairListing`]) in the list of the one stored later, marked
+//! [`crate::image::reversed`] when the other owns it. So in a large system every partner is
+//! stored before the particle whose list holds it, and the force loop, going through the
+//! particles in storage order, finds the partner's position and sums where it has just left
+//! them, in the cache: with the partner stored after, the loop's first touch of it went to
+//! the last-level cache or to memory. A particle then also scans the smaller levels' grids,
+//! for the partners stored before it there, which costs a list build more cells.
 //!
 //! The list is rebuilt when some particle has moved more than half the skin since the last
 //! build, so any pair not in the list is still apart.
@@ -30,12 +30,12 @@ use crate::pair::{norm2, separation};
 use crate::units::Length;
 use crate::vectors::{Vectors, VectorsMut};
 
-/// Particles from which a pair within a level is listed with the particle stored later
-/// by default ([`PairListing::BySize`]; see the module's documentation): FIRE iterations at
-/// 147,000 spheres ran 1.41× faster so, at 972,000 1.11×; at 27,000, whose state the
-/// last-level cache holds, 0.96–0.99×, and at 3000 0.90× (the forces' pass there sums each
-/// particle's share while its entries last, and reversed pairs break those runs;
-/// `docs/performance.md`).
+/// Particles from which a pair is listed with the particle stored later by default
+/// ([`PairListing::BySize`]; see the module's documentation): within a level FIRE iterations
+/// at 147,000 spheres ran 1.41× faster so, at 972,000 1.11×, and across levels as well
+/// another 1.28× at 972,000 (α = 5); at 27,000, whose state the last-level cache holds,
+/// 0.96–0.99×, and at 3000 0.90× (the forces' pass there sums each particle's share while
+/// its entries last, and reversed pairs break those runs; `docs/performance.md`).
 pub const LATER_FROM: usize = 1 << 16;
 
 /// Caller-provided storage of the neighbour search.
@@ -76,7 +76,7 @@ pub struct ListState {
 }
 
 impl ListState {
-    /// Whether the list holds its pairs within a level with the particle stored later (and so
+    /// Whether the list holds its pairs with the particle stored later (and so
     /// may hold [`crate::image::reversed`] entries): fixed when a build bins the particles,
     /// by [`crate::PairListing`].
     pub fn later(&self) -> bool {
@@ -145,8 +145,8 @@ impl<'a> NeighborList<'a> {
         self.st.valid = false;
     }
 
-    /// The list entries of particle `i`'s neighbours (all with a larger level, or the same
-    /// level and, as [`crate::PairListing`] says, a larger id or stored before `i`): each is
+    /// The list entries of particle `i`'s neighbours (as [`crate::PairListing`] says, those
+    /// it owns, or those stored before it): each is
     /// the partner's index ([`crate::image::partner`]), the periodic image the pair uses and
     /// whether the partner owns the pair ([`crate::image::reversed`]).
     #[inline(always)]
@@ -514,8 +514,9 @@ impl Grid<'_> {
                 ids[j] < ids[i]
             }
         };
-        // Within a level `i` lists the partners stored before it (from `LATER_FROM` on), the
-        // pair reversed when the partner owns it; or the partners it owns.
+        // With the later particle's lists `i` lists the partners stored before it, of every
+        // level, the pair reversed when the partner owns it: it is of a smaller level, or
+        // of the same and has the lower id. Otherwise `i` lists the pairs it owns.
         let listed = |i: usize, j: usize| if later { j < i } else { lower(i, j) };
         let z_lo = self.st.z_lo;
         let mut count = 0usize;
@@ -525,7 +526,10 @@ impl Grid<'_> {
             let ci = classes.class_of(i);
             let li = model.level_of[ci] as usize;
             let xi = &positions.at(i);
-            for l in li..model.n_levels {
+            // A particle scans the smaller levels only for the partners it lists there,
+            // those stored before it.
+            let first_level = if later { 0 } else { li };
+            for l in first_level..model.n_levels {
                 let g = self.st.grids[l];
                 let cut = model.radius[ci] + model.level_rmax[l] + model.skin;
                 let h = model.level_cell[l];
@@ -544,7 +548,7 @@ impl Grid<'_> {
                             );
                             for &j in &self.cell_items[s..e] {
                                 let j = j as usize;
-                                if l == li && !listed(i, j) {
+                                if (later || l == li) && !listed(i, j) {
                                     continue;
                                 }
                                 let cj = classes.class_of(j);
@@ -553,7 +557,7 @@ impl Grid<'_> {
                                 if norm2(&d) < model.cutoff2[ci][cj] {
                                     if count < cap {
                                         let code = image::minimum_image(xi, &xj, model.box_len);
-                                        let rev = later && l == li && lower(j, i);
+                                        let rev = later && (l < li || (l == li && lower(j, i)));
                                         out[count] = image::entry(j, code, rev);
                                     }
                                     count += 1;

@@ -19,12 +19,6 @@ pub trait ForceSums {
     fn add_force(&mut self, i: usize, f: [i64; 3]) -> Result<(), Error>;
     /// Adds `b` to the dashpot sum of particle `i`; on overflow, an error naming `i`.
     fn add_damp(&mut self, i: usize, b: i64) -> Result<(), Error>;
-    /// Prefetches particle `i`'s sums ahead of additions to them, so that their cache lines
-    /// are on their way while the kernel does other work (a hint: the sums do not change).
-    #[inline(always)]
-    fn touch(&self, i: usize) {
-        let _ = i;
-    }
 }
 
 /// `acc + x`, or the overflow of particle `i`'s sum.
@@ -66,12 +60,5 @@ impl ForceSums for SliceSums<'_> {
     fn add_damp(&mut self, i: usize, b: i64) -> Result<(), Error> {
         self.damp[i] = checked_sum(self.damp[i], b, i)?;
         Ok(())
-    }
-    #[inline(always)]
-    fn touch(&self, i: usize) {
-        crate::vectors::Vectors::touch(&*self.forces, i);
-        if let Some(b) = self.damp.get(i) {
-            crate::lanes::prefetch(b);
-        }
     }
 }

@@ -14,13 +14,6 @@ pub trait Vectors<T> {
     fn as_slice(&self) -> Option<&[[T; 3]]> {
         None
     }
-
-    /// Prefetches particle `i`'s vector ahead of a read, so that its cache line is on its
-    /// way while the kernel does other work (a hint: nothing changes; out of range, none).
-    #[inline(always)]
-    fn touch(&self, i: usize) {
-        let _ = i;
-    }
 }
 
 /// Per-particle 3-vectors that the kernels also write.
@@ -47,12 +40,6 @@ impl<T: Copy> Vectors<T> for [[T; 3]] {
     #[inline(always)]
     fn as_slice(&self) -> Option<&[[T; 3]]> {
         Some(self)
-    }
-    #[inline(always)]
-    fn touch(&self, i: usize) {
-        if let Some(x) = self.get(i) {
-            crate::lanes::prefetch(x.as_ptr());
-        }
     }
 }
 

@@ -357,12 +357,12 @@ fn a_list_searched_in_parts_equals_the_list_built_whole() {
     }
 }
 
-/// Listed [`PairListing::Later`], a pair within a size level sits in the list of the particle
-/// stored later, so that the force loop meets its partner where it has just left it, and is
-/// marked reversed when the partner has the lower id and so owns it (its force is computed
-/// from the owner's side); listed [`PairListing::Owner`], in its owner's list. A pair across
-/// levels sits in the smaller particle's list, not reversed. The census names the owner first
-/// either way.
+/// Listed [`PairListing::Later`], every pair sits in the list of the particle stored later,
+/// so that the force loop meets its partner where it has just left it, and is marked reversed
+/// when the partner owns it (its force is computed from the owner's side): the partner is of
+/// a smaller size level (one per doubling of the diameter), or of the same level with the
+/// lower id. Listed [`PairListing::Owner`], a pair sits in its owner's list. The census names
+/// the owner first either way.
 #[test]
 fn a_pair_is_listed_with_the_later_particle_and_marked_with_its_owner() {
     use polypack_core::image::{partner, reversed};
@@ -393,34 +393,36 @@ fn a_pair_is_listed_with_the_later_particle_and_marked_with_its_owner() {
         });
         nl.build(&case.model, &classes, &case.pos[..])
             .expect("build");
-        let (mut earlier, mut turned) = (0, 0);
+        // The size level of a radius, counted as the model documents it: doublings of the
+        // diameter above the smallest.
+        let r_min = case.radius.iter().copied().min().expect("particles");
+        let level = |r: i64| (0..).take_while(|&l| r >= r_min << (l + 1)).count();
+        // Whether particle `a` owns its pair with `b`.
+        let owns = |a: usize, b: usize| {
+            let (la, lb) = (level(case.radius[a]), level(case.radius[b]));
+            la < lb || (la == lb && ids[a] < ids[b])
+        };
+        let (mut earlier, mut turned, mut turned_across) = (0, 0, 0);
         for i in 0..n {
             for &e in nl.neighbors(i) {
                 let j = partner(e);
-                let r = (case.radius[i], case.radius[j]);
-                if later && j > i {
-                    assert!(
-                        r.0 < r.1 && !reversed(e),
-                        "alpha {alpha}: {i} lists a later {j} of its own size"
-                    );
+                if later {
+                    assert!(j < i, "alpha {alpha}: {i} lists a later {j}");
+                    assert_eq!(reversed(e), owns(j, i), "alpha {alpha}: {i}, {j}");
+                } else {
+                    assert!(owns(i, j) && !reversed(e), "alpha {alpha}: {i} lists {j}");
                 }
-                if reversed(e) {
-                    assert!(later && j < i && ids[j] < ids[i], "alpha {alpha}: {i}, {j}");
-                    turned += 1;
-                }
-                if alpha == 1.0 {
-                    if later {
-                        assert!(j < i, "one level: {i} lists a later {j}");
-                        assert_eq!(reversed(e), ids[j] < ids[i], "{i}, {j}");
-                    } else {
-                        assert!(ids[i] < ids[j], "one level: {i} lists {j}, its owner");
-                    }
-                }
+                turned += usize::from(reversed(e));
                 earlier += usize::from(j < i);
+                let across = level(case.radius[i]) != level(case.radius[j]);
+                turned_across += usize::from(across && reversed(e));
             }
         }
         if later {
             assert!(turned > 0 && turned < earlier, "alpha {alpha}");
+            // Pairs across levels are listed by their larger particle too, when it is
+            // stored later.
+            assert_eq!(turned_across > 0, alpha > 1.0, "alpha {alpha}");
         } else {
             assert_eq!(turned, 0, "alpha {alpha}");
         }
@@ -429,9 +431,8 @@ fn a_pair_is_listed_with_the_later_particle_and_marked_with_its_owner() {
         for c in &contacts {
             if let polypack_core::ContactPartner::Particle(b) = c.partner {
                 let (a, b) = (c.i as usize, b as usize);
-                let (ra, rb) = (case.radius[a], case.radius[b]);
                 assert!(
-                    ra < rb || ids[a] < ids[b],
+                    owns(a, b),
                     "alpha {alpha}: contact ({a}, {b}) does not name its owner first"
                 );
             }

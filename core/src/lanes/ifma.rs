@@ -40,14 +40,6 @@ pub(super) fn available() -> bool {
     xcr0 & 0xe6 == 0xe6
 }
 
-/// `prefetcht0` of the line at `p`.
-#[inline(always)]
-pub(super) fn prefetch(p: *const i8) {
-    // SAFETY: `prefetcht0` is SSE, which every x86-64 CPU has; it is a hint that reads
-    // nothing the program sees and does not fault, whatever the address.
-    unsafe { _mm_prefetch::<_MM_HINT_T0>(p) }
-}
-
 /// `XCR0`.
 ///
 /// # Safety

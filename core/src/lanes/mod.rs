@@ -181,18 +181,6 @@ pub(crate) fn available() -> bool {
     }
 }
 
-/// Asks the CPU to bring the cache line at `p` toward its core (a hint: nothing is read,
-/// nothing waits for the line, and no address faults); nothing on other targets. The blocked
-/// kernel's first pass uses it for each partner's sums in a large system
-/// ([`crate::ForceSums::touch`]).
-#[inline(always)]
-pub fn prefetch<T>(p: *const T) {
-    #[cfg(target_arch = "x86_64")]
-    ifma::prefetch(p.cast());
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = p;
-}
-
 /// Particles of a drift group on the lanes: 24 coordinates, three vectors.
 pub(crate) const DRIFT_GROUP: usize = 8;
 

@@ -24,54 +24,11 @@ use crate::sums::{checked_sum, ForceSums};
 use crate::units::{Length, Speed};
 use crate::vectors::Vectors;
 
-/// Particles from which the first pass also prefetches each partner's sums, ahead of the
-/// forces' pass that adds to them: in a system this large a partner's sums are mostly out
-/// of the cache; in a smaller one the hints gain nothing measurable (`docs/performance.md`).
-/// Not for the later particle's lists of a one-level model, as [`PREFETCH_FROM`]'s hints.
-const TOUCH_FROM: usize = 1 << 16;
-
 /// Particles below which the forces' pass sums each particle's own share of its contacts
 /// while its entries last and adds it once, rather than adding into its sums entry by entry,
 /// each addition waiting on the store before it: 1.10× (FIRE, α = 1) at 3000 particles and
 /// 1.05× at 12,000, but 0.90× at 27,000 (`docs/performance.md`).
 const OWN_SUMS_BELOW: usize = 1 << 14;
-
-/// Particles from which each block first prefetches the positions (and, when damped, the
-/// velocities) of the partners of the particles up to [`AHEAD`] places on: from about here a
-/// system's state no longer fits the last-level cache, and a partner's first load, the
-/// kernel's largest stall, goes to memory. Below it the hints cost more than they save
-/// (at 125,000 particles 0.87× the rate; `docs/performance.md`). Nor are they issued for
-/// the later particle's lists of a one-level model, whose partners all come before their
-/// particle (at 972,000 spheres 1.29× for FIRE iterations, 1.11× for dynamic steps).
-const PREFETCH_FROM: usize = 1 << 18;
-
-/// How far ahead of a block's first particle the partners are prefetched: with about 13
-/// particles to a block, each particle's partners 11 to 24 particles before their use, far
-/// enough for a load from memory to arrive, near enough that the line is still in the cache
-/// (per particle, 3, 6 and 12 ahead gave the same rate). Once per block, so that the inner
-/// loop is the same code as without it.
-const AHEAD: usize = 24;
-
-/// Prefetches the positions (and, when damped, the velocities) of particle `i`'s partners (a
-/// hint: nothing changes).
-#[inline(always)]
-fn prefetch_partners<P, V, const DAMPED: bool>(
-    neighbors: &NeighborList<'_>,
-    pos: &P,
-    vel: &V,
-    i: usize,
-) where
-    P: Vectors<Length> + ?Sized,
-    V: Vectors<Speed> + ?Sized,
-{
-    for &e in neighbors.neighbors(i) {
-        let j = image::partner(e);
-        pos.touch(j);
-        if DAMPED {
-            vel.touch(j);
-        }
-    }
-}
 
 /// [`super::forces_range`] by blocks.
 #[allow(clippy::too_many_arguments)]
@@ -94,26 +51,11 @@ where
     let mut walls = WallSums::default();
     let mut block = Block::default();
     let single = model.n_classes == 1;
-    // With one size level and the later particle's lists every partner is stored before its
-    // particle, mostly a few places before: its lines are still in the cache, and walking the
-    // lists once more for the hints is the cost left (a seventh of a FIRE iteration).
-    let partners_behind = LATER && model.n_levels == 1;
-    let touch = !partners_behind && pos.count() >= TOUCH_FROM;
-    let far = !partners_behind && pos.count() >= PREFETCH_FROM;
     let own_sums = pos.count() < OWN_SUMS_BELOW;
-    // Particles below this have had their partners prefetched.
-    let mut hinted = range.start;
     let mut i = range.start;
     while i < range.end {
         // Whole particles' entries, as many as the block holds.
         let first = i;
-        if far {
-            let to = (first + AHEAD).min(range.end);
-            while hinted < to {
-                prefetch_partners::<P, V, DAMPED>(neighbors, pos, vel, hinted);
-                hinted += 1;
-            }
-        }
         let n = fill_block(neighbors, &mut block, &mut i, range.end);
         if i == first {
             // A list longer than a block: entry by entry.
@@ -126,9 +68,7 @@ where
             continue;
         }
         let entries = neighbors.span(first, i);
-        separations::<C, P, V, S, DAMPED, LATER>(
-            model, classes, pos, vel, entries, touch, &mut block, sums,
-        );
+        separations::<C, P, V, DAMPED, LATER>(model, classes, pos, vel, entries, &mut block);
         classify::<DAMPED>(&model.lane_laws, &mut block, n, single, model.lanes);
         if block.scalar == 0 {
             // Only a sum's overflow can fail here, so the walls' errors after the block's
@@ -185,25 +125,21 @@ fn fill_block(neighbors: &NeighborList<'_>, block: &mut Block, i: &mut usize, en
 }
 
 /// The first pass: the separations of the block's `entries` (and, when damped, the
-/// velocity differences), their partners and, with several classes, their class pairs; with
-/// `touch`, a prefetch of each partner's sums. Not inlined: in a function of its own the
-/// loop keeps its pointers in registers rather than on the stack (FIRE iterations 1.09×).
-#[allow(clippy::too_many_arguments)]
+/// velocity differences), their partners and, with several classes, their class pairs. Not
+/// inlined: in a function of its own the loop keeps its pointers in registers rather than on
+/// the stack (FIRE iterations 1.09×).
 #[inline(never)]
-fn separations<C, P, V, S, const DAMPED: bool, const LATER: bool>(
+fn separations<C, P, V, const DAMPED: bool, const LATER: bool>(
     model: &Model,
     classes: &C,
     pos: &P,
     vel: &V,
     entries: &[u32],
-    touch: bool,
     block: &mut Block,
-    sums: &S,
 ) where
     C: ClassMap,
     P: Vectors<Length> + ?Sized,
     V: Vectors<Speed> + ?Sized,
-    S: ForceSums + ?Sized,
 {
     let single = model.n_classes == 1;
     for (k, &e) in entries.iter().enumerate().take(BLOCK) {
@@ -237,9 +173,6 @@ fn separations<C, P, V, S, const DAMPED: bool, const LATER: bool>(
             block.owner[k] = owner as u32;
         }
         block.j[k] = partner as u32;
-        if touch {
-            sums.touch(j);
-        }
         if !single {
             block.pair[k] =
                 (classes.class_of(owner) * MAX_CLASSES + classes.class_of(partner)) as u32;

@@ -117,15 +117,6 @@ impl ForceSums for Adder<'_> {
         Ok(())
     }
     #[inline(always)]
-    fn touch(&self, i: usize) {
-        if let Some(f) = self.0.forces.get(i) {
-            polypack_core::prefetch(f.as_ptr());
-        }
-        if let Some(b) = self.0.damp.get(i) {
-            polypack_core::prefetch(b);
-        }
-    }
-    #[inline(always)]
     fn add_damp(&mut self, i: usize, b: i64) -> Result<(), Error> {
         let c = &self.0.damp[i];
         c.store(

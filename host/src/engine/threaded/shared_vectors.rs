@@ -175,12 +175,6 @@ impl<T: RawBits> Vectors<T> for SharedVectors<T> {
     fn at(&self, i: usize) -> [T; 3] {
         read(&self.items[i])
     }
-    #[inline(always)]
-    fn touch(&self, i: usize) {
-        if let Some(a) = self.items.get(i) {
-            polypack_core::prefetch(a.as_ptr());
-        }
-    }
 }
 
 #[cfg(test)]
