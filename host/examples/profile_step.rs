@@ -6,7 +6,9 @@
 //! Prints the particle-steps per second and the final state hash, so an optimisation can be
 //! checked for bit-identity.
 
-use polypack_host::setup::packing::tile;
+mod common;
+
+use common::{number, Options, Stepped};
 use polypack_host::sweep::load_packing;
 use std::time::Instant;
 
@@ -19,9 +21,11 @@ fn main() -> Result<(), String> {
         }
         _ => (args.as_slice(), None),
     };
-    let (dir, k, steps, threads, fire) = match args {
-        [d, k, s, t] => (d, k, s, t, false),
-        [d, k, s, t, f] if f == "fire" => (d, k, s, t, true),
+    // THREADS is positional here, so `threads=T` is not an option.
+    let (dir, k, steps, threads, rest) = match args {
+        [d, k, s, t, rest @ ..] if !rest.iter().any(|a| a.starts_with("threads=")) => {
+            (d, k, s, t, rest)
+        }
         _ => return Err(usage.into()),
     };
     let kernel = kernel.map(|k| match k {
@@ -29,46 +33,33 @@ fn main() -> Result<(), String> {
         "blocks" => polypack_core::ForceKernel::Blocks,
         _ => polypack_core::ForceKernel::Lanes,
     });
-    let parse = |s: &str| s.parse::<usize>().map_err(|e| format!("{s}: {e}"));
-    let (k, steps, threads) = (parse(k)?, parse(steps)? as u64, parse(threads)?);
+    let (k, steps) = (number(k)?, number(steps)? as u64);
+    let options = Options {
+        threads: number(threads)?,
+        ..Options::parse(rest, usage)?
+    };
     let (_, p) = load_packing(std::path::Path::new(dir)).map_err(|e| e.to_string())?;
-    let mut t = tile(&p, k).map_err(|e| e.to_string())?;
-    t.sim.set_threads(threads);
-    let set_kernel = |sim: &mut polypack_host::engine::simulation::Simulation| {
-        if let Some(k) = kernel {
-            let got = sim.model.set_force_kernel(k);
-            eprintln!("force kernel {got:?}");
-        }
-    };
-    let start = if fire {
-        let fm = t
-            .start_relaxation(1e-4, 10.0, &[], polypack_core::WallPower::Own)
-            .map_err(|e| e.to_string())?;
-        set_kernel(&mut t.sim);
-        let mut state = polypack_core::Fire::default();
-        let mut relax = |n| t.sim.relax(&fm, &mut state, n, false).map(|_| ());
-        relax(1).map_err(|e| e.to_string())?;
-        let start = Instant::now();
-        relax(steps).map_err(|e| e.to_string())?;
-        start
-    } else {
-        set_kernel(&mut t.sim);
-        t.sim.run(1).map_err(|e| e.to_string())?;
-        let start = Instant::now();
-        t.sim.run(steps).map_err(|e| e.to_string())?;
-        start
-    };
-    let rate = (t.sim.len() as u64 * steps) as f64 / start.elapsed().as_secs_f64();
-    let census = t.sim.census().map_err(|e| e.to_string())?;
-    let n = t.sim.len() as f64;
+    let mut s = Stepped::new(&p, k, &options)?;
+    if let Some(k) = kernel {
+        let got = s.packing.sim.model.set_force_kernel(k);
+        eprintln!("force kernel {got:?}");
+    }
+    // The first call builds the list; the timed one steps on it.
+    s.step(1)?;
+    let start = Instant::now();
+    s.step(steps)?;
+    let rate = (s.len() * steps) as f64 / start.elapsed().as_secs_f64();
+    let sim = &mut s.packing.sim;
+    let census = sim.census().map_err(|e| e.to_string())?;
+    let n = sim.len() as f64;
     println!(
         "{} spheres ({:.2} list entries, {:.2} pair contacts, {:.3} wall contacts per sphere, {:.0} bytes per sphere), {steps} steps: {rate:.3e} particle-steps/s, hash {:016x}",
-        t.sim.len(),
-        t.sim.neighbor_entries() as f64 / n,
+        sim.len(),
+        sim.neighbor_entries() as f64 / n,
         census.totals.pairs as f64 / n,
         (census.totals.bottom + census.totals.top) as f64 / n,
-        t.sim.bytes_per_particle(),
-        polypack_core::hash::state_hash(&t.sim.positions, &t.sim.velocities, &t.sim.wall)
+        sim.bytes_per_particle(),
+        polypack_core::hash::state_hash(&sim.positions, &sim.velocities, &sim.wall)
     );
     Ok(())
 }

@@ -1,4 +1,4 @@
-//! What the side-by-side examples (`force_kernels`, `size_scaling`) share: their options
+//! What the stepping examples (`force_kernels`, `size_scaling`, `profile_step`) share: their options
 //! and a tiled packing that steps dynamically or by FIRE iterations.
 
 use polypack_core::{Fire, FireModel, WallPower};
