@@ -548,20 +548,21 @@ impl Grid<'_> {
                             );
                             for &j in &self.cell_items[s..e] {
                                 let j = j as usize;
-                                if (later || l == li) && !listed(i, j) {
-                                    continue;
-                                }
                                 let cj = classes.class_of(j);
                                 let xj = positions.at(j);
                                 let d = separation(xi, &xj, model.box_len);
-                                if norm2(&d) < model.cutoff2[ci][cj] {
-                                    if count < cap {
-                                        let code = image::minimum_image(xi, &xj, model.box_len);
-                                        let rev = later && (l < li || (l == li && lower(j, i)));
-                                        out[count] = image::entry(j, code, rev);
-                                    }
-                                    count += 1;
+                                // Without a branch on either test: which candidates a
+                                // particle lists and which are near follow no pattern the
+                                // CPU could predict. The entry goes into the next slot, which
+                                // the next listed pair overwrites if this one is not.
+                                let take = (norm2(&d) < model.cutoff2[ci][cj])
+                                    & (!(later | (l == li)) | listed(i, j));
+                                if count < cap {
+                                    let code = image::minimum_image(xi, &xj, model.box_len);
+                                    let rev = later & ((l < li) | ((l == li) & lower(j, i)));
+                                    out[count] = image::entry(j, code, rev);
                                 }
+                                count += usize::from(take);
                             }
                         }
                     }
