@@ -18,7 +18,7 @@ pub const BLOCKS_PER_WORKER: usize = 32;
 const PARTICLE_COST: u64 = 2;
 
 /// Splits particles into `parts` ranges of about equal force work. A pair is listed with one
-/// of its particles (the smaller, or within a size the one stored later), so list lengths
+/// of its particles (its owner, or in a large system the one stored later), so list lengths
 /// vary from particle to particle and from place to place (small particles list their pairs
 /// with large ones): equal index ranges would not be equal work.
 pub fn force_ranges(offsets: &[u32], n: usize, parts: usize) -> Vec<Range<usize>> {
