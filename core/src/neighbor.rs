@@ -530,6 +530,12 @@ impl Grid<'_> {
             // those stored before it.
             let first_level = if later { 0 } else { li };
             for l in first_level..model.n_levels {
+                // Whether `i` lists only some of this level's near candidates (`listed`): with
+                // the later particle's lists, or in its own level; in a larger one it owns
+                // every pair. And whether the partner owns a pair listed here: always in a
+                // smaller level, by id in its own.
+                let filtered = later || l == li;
+                let (partner_owns, by_id) = (later && l < li, later && l == li);
                 let g = self.st.grids[l];
                 let cut = model.radius[ci] + model.level_rmax[l] + model.skin;
                 let h = model.level_cell[l];
@@ -556,10 +562,10 @@ impl Grid<'_> {
                                 // CPU could predict. The entry goes into the next slot, which
                                 // the next listed pair overwrites if this one is not.
                                 let take = (norm2(&d) < model.cutoff2[ci][cj])
-                                    & (!(later | (l == li)) | listed(i, j));
+                                    & (!filtered | listed(i, j));
                                 if count < cap {
                                     let code = image::minimum_image(xi, &xj, model.box_len);
-                                    let rev = later & ((l < li) | ((l == li) & lower(j, i)));
+                                    let rev = partner_owns | (by_id & lower(j, i));
                                     out[count] = image::entry(j, code, rev);
                                 }
                                 count += usize::from(take);
