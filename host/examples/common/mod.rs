@@ -1,5 +1,5 @@
-//! What the stepping examples (`force_kernels`, `size_scaling`, `profile_step`) share: their options
-//! and a tiled packing that steps dynamically or by FIRE iterations.
+//! What the stepping examples (`force_kernels`, `size_scaling`, `profile_step`) share: their
+//! options and a tiled packing that steps dynamically or by FIRE iterations.
 
 use polypack_core::{Fire, FireModel, WallPower};
 use polypack_host::setup::packing::{tile, Packing};
