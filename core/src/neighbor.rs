@@ -562,10 +562,10 @@ impl Grid<'_> {
                                 // CPU could predict. The entry goes into the next slot, which
                                 // the next listed pair overwrites if this one is not.
                                 let take = (norm2(&d) < model.cutoff2[ci][cj])
-                                    & (!filtered | listed(i, j));
+                                    & (!filtered || listed(i, j));
                                 if count < cap {
                                     let code = image::minimum_image(xi, &xj, model.box_len);
-                                    let rev = partner_owns | (by_id & lower(j, i));
+                                    let rev = partner_owns | (by_id && lower(j, i));
                                     out[count] = image::entry(j, code, rev);
                                 }
                                 count += usize::from(take);
